@@ -1,0 +1,5 @@
+"""``python -m pendolo`` runs the command line."""
+
+from pendolo.cli import main
+
+raise SystemExit(main())
