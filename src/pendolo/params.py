@@ -123,7 +123,7 @@ class CartPoleParams:
 
     @property
     def q(self) -> float:
-        """``q = (M + m) J - m^2 L^2``, the mass-matrix determinant upright or hanging [kg^2 m^2]."""
+        """``q = (M + m) J - m^2 L^2``, ``q(theta)`` upright or hanging [kg^2 m^2]."""
         return self.q_at(0.0)
 
     def q_at(self, theta: Any) -> Any:

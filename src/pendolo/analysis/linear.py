@@ -68,7 +68,7 @@ def jacobians(state: ArrayLike, u: ArrayLike,
     F = np.asarray(u, dtype=float)
     shape = np.broadcast_shapes(s_.shape[:-1], F.shape)
     s_ = np.broadcast_to(s_, shape + (4,))
-    x_d, th, th_d = s_[..., 1], s_[..., 2], s_[..., 3]
+    th, th_d = s_[..., 2], s_[..., 3]
     M, m, L, J, g, b, eta = p.M, p.m, p.L, p.J, p.g, p.b, p.eta
     sin, cos = np.sin(th), np.cos(th)
     mL = m * L

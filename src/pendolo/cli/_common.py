@@ -12,12 +12,12 @@ from pathlib import Path
 from typing import Any
 
 from pendolo.errors import InputError
-from pendolo.params import RigParams, load_params, preset
+from pendolo.params import RigParams, fields_of, load_params, preset
 
-__all__ = ["add_json", "load", "to_jsonable", "print_json", "write_atomic"]
+__all__ = ["add_json", "load", "params_lines", "print_json", "to_jsonable", "write_atomic"]
 
 
-def add_json(parser: argparse.ArgumentParser) -> None:
+def add_json(parser: argparse.ArgumentParser | argparse._MutuallyExclusiveGroup) -> None:
     """Add the ``--json`` flag every reporting command has."""
     parser.add_argument("--json", action="store_true",
                         help="print one JSON document instead of text")
@@ -28,6 +28,12 @@ def load(args: argparse.Namespace, *, preset_name: str | None = None) -> RigPara
     if getattr(args, "params", None):
         return load_params(args.params)
     return preset(preset_name or "thesis")
+
+
+def params_lines(params: RigParams) -> list[str]:
+    """One line per parameter: key, value, unit, meaning."""
+    return [f"  {f.section + '.' + f.name:<22} {f.value!r:>10} {f.unit:<10} {f.doc}"
+            for f in fields_of(params)]
 
 
 def to_jsonable(obj: Any) -> Any:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from pendolo.cli._common import add_json, load, print_json
-from pendolo.params import PRESETS, fields_of, to_toml
+from pendolo.cli._common import add_json, load, params_lines, print_json
+from pendolo.params import PRESETS, to_toml
 
 NAME = "params"
 HELP = "print a complete parameter set (a preset, or --params FILE over its preset)"
@@ -31,10 +31,7 @@ def run(args: argparse.Namespace) -> int:
         print_json(params.to_dict())
         return 0
     print(f"Parameters ({name})")
-    rows = fields_of(params)
-    width = max(len(f"{r.section}.{r.name}") for r in rows)
-    for r in rows:
-        print(f"  {f'{r.section}.{r.name}':<{width}}  {r.value!r:>10} {r.unit:<9} {r.doc}")
+    print("\n".join(params_lines(params)))
     cp, s = params.cartpole, params.sensors
     print("Derived")
     print(f"  J = I + m L^2      {cp.J:.6g} kg m^2")

@@ -1,0 +1,135 @@
+"""Parameters: presets, derived values, TOML round trip, validation at every boundary."""
+
+import math
+import tomllib
+
+import pytest
+
+from pendolo.errors import ParameterError
+from pendolo.params import (
+    CartPoleParams,
+    MotorParams,
+    RigParams,
+    load_params,
+    params_from_mapping,
+    preset,
+    to_toml,
+)
+
+
+def test_thesis_preset_values():
+    p = preset("thesis")
+    cp, mo, sn = p.cartpole, p.motor, p.sensors
+    # SPEC §2 (thesis ch. 11)
+    assert (cp.M, cp.m, cp.L, cp.I, cp.g, cp.b) == (0.564, 0.110, 0.25, 2.3e-3, 9.81, 0.1)
+    assert (mo.K, mo.tau_m, mo.r) == (0.091, 3.0, 0.015)
+    assert (sn.ticks_per_rev, sn.rail_length, sn.rail_ticks) == (2000, 0.39, 39540)
+    # SPEC §6 inferred and neglected values
+    assert (mo.R_a, mo.L_a, mo.J_m, mo.beta, cp.eta, mo.V_max) == (24.9, 0, 0, 0, 0, 24.0)
+    assert p.timing.T_s == 0.005
+
+
+def test_derived_quantities():
+    p = preset()
+    assert p.cartpole.J == pytest.approx(9.175e-3, rel=1e-12)        # SPEC §3
+    assert p.cartpole.q == pytest.approx(5.4277e-3, rel=1e-4)        # SPEC §3
+    assert p.cartpole.natural_frequency == pytest.approx(5.4225, rel=1e-4)
+    assert p.sensors.ticks_per_m == pytest.approx(101384.6, rel=1e-6)  # SPEC §1, 39540/0.39
+    assert p.sensors.ticks_per_rad == pytest.approx(2000 / (2 * math.pi))
+
+
+def test_consistent_rod_preset():
+    p = preset("consistent-rod")
+    # SPEC §7: uniform rod of length 2L, I_cm = m (2L)^2 / 12 = 0.11 * 0.25 / 12
+    assert p.cartpole.I == pytest.approx(0.11 * 0.25 / 12, rel=1e-12)
+    assert p.cartpole.I != preset().cartpole.I
+    assert p.motor == preset().motor
+
+
+def test_unknown_preset():
+    with pytest.raises(ParameterError, match="preset must be one of thesis, consistent-rod"):
+        preset("bogus")
+
+
+def test_toml_round_trip(tmp_path):
+    for name in ("thesis", "consistent-rod"):
+        path = tmp_path / f"{name}.toml"
+        path.write_text(to_toml(preset(name)))
+        tomllib.loads(path.read_text())  # valid TOML
+        loaded = load_params(path)
+        assert loaded == preset(name)
+
+
+def test_partial_file_overrides_default(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text('[cartpole]\nM = 1\n\n[motor]\nR_a = 10.5\n')
+    p = load_params(path)
+    assert p.cartpole.M == 1.0 and isinstance(p.cartpole.M, float)
+    assert p.motor.R_a == 10.5
+    assert p.cartpole.m == preset().cartpole.m
+    assert p.sensors == preset().sensors
+
+
+def test_file_may_pick_its_preset(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text('preset = "consistent-rod"\n[cartpole]\nb = 0.2\n')
+    p = load_params(path)
+    assert p.cartpole.I == preset("consistent-rod").cartpole.I
+    assert p.cartpole.b == 0.2
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[cartpole]\nM = -1\n", r"cartpole\.M must be > 0 kg and <= 1000 kg, got -1"),
+        ('[cartpole]\nm = "heavy"\n', r"cartpole\.m must be a number, got 'heavy'"),
+        ("[cartpole]\nmass = 1\n", r"unknown key cartpole\.mass; expected one of"),
+        ("[wheels]\nn = 4\n", r"unknown section \[wheels\]"),
+        ("[cartpole]\nb = -0.1\n", r"cartpole\.b must be >= 0 N s/m"),
+        ("[cartpole]\nL = inf\n", r"cartpole\.L must be a finite number, got inf"),
+        ("[cartpole]\nL = nan\n", r"cartpole\.L must be a finite number, got nan"),
+        ("[cartpole]\nM = true\n", r"cartpole\.M must be a number, got True"),
+        ("[sensors]\nticks_per_rev = 2000.5\n", r"sensors\.ticks_per_rev must be an integer"),
+        ("[sensors]\nrail_ticks = 0\n", r"sensors\.rail_ticks must be > 0 ticks"),
+        ("[timing]\nT_s = 0\n", r"timing\.T_s must be > 0 s"),
+        ("[timing]\nT_s = 2\n", r"timing\.T_s must be > 0 s and <= 1 s, got 2"),
+        ("[motor]\nR_a = 0\n", r"motor\.R_a must be > 0 Ohm"),
+        ("[motor]\nL_a = -1e-3\n", r"motor\.L_a must be >= 0 H"),
+        ("cartpole = 3\n", r"cartpole must be a table of values, got 3"),
+        ("preset = 4\n", r"preset must be a string, got 4"),
+        ('preset = "nope"\n', r"preset must be one of"),
+        ("[cartpole\nM = 1\n", r"not valid TOML"),
+    ],
+)
+def test_bad_files_are_rejected_with_one_line(tmp_path, text, message):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ParameterError, match=message) as info:
+        load_params(path)
+    assert "\n" not in str(info.value)
+    assert str(info.value).startswith(str(path))
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ParameterError, match="cannot read parameter file"):
+        load_params(tmp_path / "absent.toml")
+
+
+def test_dataclasses_validate_directly():
+    with pytest.raises(ParameterError, match=r"cartpole\.M must be > 0 kg"):
+        CartPoleParams(M=0.0)
+    with pytest.raises(ParameterError, match=r"motor\.K must be > 0"):
+        MotorParams(K=-0.1)
+    assert RigParams() == preset()
+
+
+def test_parameters_are_frozen():
+    p = preset()
+    with pytest.raises(AttributeError):
+        p.cartpole.M = 2.0  # type: ignore[misc]
+
+
+def test_mapping_over_explicit_base():
+    base = preset("consistent-rod")
+    p = params_from_mapping({"motor": {"V_max": 23.5}}, base=base)
+    assert p.motor.V_max == 23.5 and p.cartpole == base.cartpole
