@@ -27,7 +27,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from pendolo.params import CartPoleParams, RigParams
 
-__all__ = ["accelerations", "cartpole_of", "dynamics", "energy", "mass_matrix", "tap"]
+__all__ = [
+    "accelerations",
+    "accelerations_of",
+    "cartpole_of",
+    "dynamics",
+    "energy",
+    "mass_matrix",
+    "tap",
+]
 
 Array = NDArray[np.float64]
 
@@ -52,6 +60,25 @@ def mass_matrix(theta: ArrayLike, params: CartPoleParams | RigParams) -> Array:
     return out
 
 
+def accelerations_of(x_d: Any, th: Any, th_d: Any, F: Any, M: float, m: float, L: float,
+                     J: float, g: float, b: float, eta: float) -> tuple[Any, Any]:
+    """The equations of motion solved for ``(x_dd, theta_dd)``, on scalars or arrays.
+
+    The single copy of the cart-pendulum's equations (SPEC §3, thesis eq. (7)-(8)). It uses
+    only arithmetic and ``np.sin``/``np.cos``, so it serves numpy arrays of any shape and
+    plain floats alike, and a JIT compiler can compile it unchanged.
+    """
+    sin, cos = np.sin(th), np.cos(th)
+    mL = m * L
+    q = (M + m) * J - (mL * cos) ** 2                                    # q(theta)
+    # x_dd = [J (F - b x_d + m L th_d^2 sin) + m^2 L^2 g sin cos + m L eta th_d cos] / q
+    x_dd = (J * (F - b * x_d + mL * th_d**2 * sin) + mL**2 * g * sin * cos
+            + mL * eta * th_d * cos) / q
+    # J th_dd = -m g L sin - m L x_dd cos - eta th_d
+    th_dd = (-mL * g * sin - mL * x_dd * cos - eta * th_d) / J
+    return x_dd, th_dd
+
+
 def accelerations(state: ArrayLike, u: ArrayLike,
                   params: CartPoleParams | RigParams) -> tuple[Array, Array]:
     """Cart and rod accelerations ``(x_dd, theta_dd)`` for force ``u`` (SPEC §3).
@@ -72,17 +99,8 @@ def accelerations(state: ArrayLike, u: ArrayLike,
     p = cartpole_of(params)
     s_ = np.asarray(state, dtype=float)
     F = np.asarray(u, dtype=float)
-    x_d, th, th_d = s_[..., 1], s_[..., 2], s_[..., 3]
-    M, m, L, J, g, b, eta = p.M, p.m, p.L, p.J, p.g, p.b, p.eta
-    sin, cos = np.sin(th), np.cos(th)
-    mL = m * L
-    q = (M + m) * J - (mL * cos) ** 2                                    # q(theta)
-    # x_dd = [J (F - b x_d + m L th_d^2 sin) + m^2 L^2 g sin cos + m L eta th_d cos] / q
-    x_dd = (J * (F - b * x_d + mL * th_d**2 * sin) + mL**2 * g * sin * cos
-            + mL * eta * th_d * cos) / q
-    # J th_dd = -m g L sin - m L x_dd cos - eta th_d
-    th_dd = (-mL * g * sin - mL * x_dd * cos - eta * th_d) / J
-    return x_dd, th_dd
+    return accelerations_of(s_[..., 1], s_[..., 2], s_[..., 3], F,
+                            p.M, p.m, p.L, p.J, p.g, p.b, p.eta)
 
 
 def dynamics(state: ArrayLike, u: ArrayLike, params: CartPoleParams | RigParams) -> Array:
