@@ -156,6 +156,8 @@ class MotorParams:
     tau_m: float = _q(3.0, "1", "gear reduction", lo=0.0, hi=1e4)
     r: float = _q(0.015, "m", "pulley radius", lo=0.0, hi=10.0)
     V_max: float = _q(24.0, "V", "H-bridge full-scale voltage at duty 1", lo=0.0, hi=1e4)
+    dead_band: float = _q(0.0, "1", "H-bridge dead band: |duty| up to it gives 0 V",
+                          lo=0.0, hi=0.5, lo_open=False)
 
     def __post_init__(self) -> None:
         _validate("motor", self)
@@ -163,16 +165,39 @@ class MotorParams:
 
 @dataclass(frozen=True)
 class SensorParams:
-    """Encoders and rail (SPEC §1-2, thesis ch. 11)."""
+    """Encoders, rail, end stops and limit switches (SPEC §1-2, thesis ch. 9, 11, 16).
+
+    The rail's 0.39 m = 39540 ticks is the travel of the cart's centre between the two
+    end stops, at ``x = +-rail_length / 2``; the limit switches trip ``switch_inset``
+    before them (default 0: at the stops).
+    """
 
     ticks_per_rev: int = _q(2000, "ticks", "pendulum encoder, 500 lines x4 quadrature",
                             lo=0, hi=10**9, kind=int)
     rail_length: float = _q(0.39, "m", "usable rail length", lo=0.0, hi=100.0)
     rail_ticks: int = _q(39540, "ticks", "cart encoder ticks over the rail length",
                          lo=0, hi=10**12, kind=int)
+    switch_inset: float = _q(0.0, "m", "limit switches trip this far inside the end stops",
+                             lo=0.0, hi=100.0, lo_open=False)
+    switch_debounce: float = _q(0.005, "s", "limit-switch debounce time (thesis: RC, 10 uF)",
+                                lo=0.0, hi=1.0, lo_open=False)
 
     def __post_init__(self) -> None:
         _validate("sensors", self)
+        if self.switch_inset >= self.rail_length / 2:
+            raise ParameterError(
+                f"sensors.switch_inset must be < rail_length/2 = {self.rail_length / 2:g} m, "
+                f"got {self.switch_inset!r}")
+
+    @property
+    def x_stop(self) -> float:
+        """Cart travel limit: the end stops are at ``+-rail_length / 2`` [m]."""
+        return self.rail_length / 2
+
+    @property
+    def switch_x(self) -> float:
+        """Where the limit switches trip: ``+-(x_stop - switch_inset)`` [m]."""
+        return self.x_stop - self.switch_inset
 
     @property
     def ticks_per_m(self) -> float:
