@@ -80,3 +80,23 @@ def test_text_output(capsys):
     assert "Phi/U  = (5.0666 s) / (s^3 + 0.16904 s^2 - 33.5001 s - 4.97034)" in out
     assert "Open-loop poles of Phi/U: 5.77786, -0.148354, -5.79854" in out
     assert "Lyapunov (1st method) inconclusive" in out
+
+
+def test_rig_transfer_functions(capsys):
+    assert main(["model", "--rig", "--json"]) == 0
+    rig = json.loads(capsys.readouterr().out)["rig_tf"]
+    L = rig["phi_ticks_over_pwm"]
+    poles = np.sort(cplx(L["poles"]).real)
+    # SPEC §5 (thesis ch. 13): L_Phi = 27718 s / ((s + 22.85)(s + 5.308)(s - 5.498))
+    assert np.allclose(poles, [-22.85, -5.308, 5.498], rtol=5e-3)
+    assert L["gain"] == pytest.approx(27718, rel=0.03)   # 28291 with V_max = 24 V (SPEC §6)
+    X = rig["x_ticks_over_pwm"]
+    assert np.allclose(np.sort(cplx(X["zeros"]).real), [-5.42, 5.42], rtol=1e-3)
+    for entry in (L, X):
+        assert set(entry) >= {"num", "den", "zeros", "poles", "gain"}
+        assert entry["den"][0] == 1.0
+
+
+def test_rig_text(capsys):
+    assert main(["model", "--rig"]) == 0
+    assert "L_Phi = Phi_ticks/PWM = (28291.1 s)" in capsys.readouterr().out

@@ -27,6 +27,7 @@ if TYPE_CHECKING:
 __all__ = [
     "jacobians",
     "linearize",
+    "minimal",
     "monic",
     "open_loop_poles",
     "transfer_functions",
@@ -151,7 +152,7 @@ def _clean(coeffs: ArrayLike, rtol: float = 1e-10) -> Array:
     return np.trim_zeros(c, "f") if np.any(c) else np.zeros(1)
 
 
-def _minimal(tf: control.TransferFunction) -> control.TransferFunction:
+def minimal(tf: control.TransferFunction) -> control.TransferFunction:
     """Clean the coefficients, cancel common pole-zero pairs, clean again."""
     import control
 
@@ -164,7 +165,7 @@ def _siso(sys: control.StateSpace, output: int) -> control.TransferFunction:
     import control
 
     # ss2tf keeps the pole at 0 of the x integrator in phi's channel, where a zero cancels it
-    return _minimal(control.ss2tf(sys[output, 0]))
+    return minimal(control.ss2tf(sys[output, 0]))
 
 
 def transfer_functions(params: CartPoleParams | RigParams,
@@ -181,7 +182,7 @@ def transfer_functions(params: CartPoleParams | RigParams,
     sys = linearize(params, where)
     phi_u = _siso(sys, 1)
     x_u = _siso(sys, 0)
-    x_phi = _minimal(x_u / phi_u)
+    x_phi = minimal(x_u / phi_u)
     return {"phi_over_force": phi_u, "x_over_force": x_u, "x_over_phi": x_phi}
 
 

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from pendolo.analysis.linear import _minimal, jacobians, monic
+from pendolo.analysis.linear import minimal, jacobians, monic
 from pendolo.params import RigParams
 from pendolo.physics.motor import bridge_gain, effective_cartpole, motor_speed
 from pendolo.physics.rig import drive_force, state_size
@@ -191,7 +191,7 @@ def rig_transfer_functions(params: RigParams) -> dict[str, dict[str, Any]]:
     sys = rig_linearize(params)
     out = {}
     for key, row in (("phi_ticks_over_pwm", 1), ("x_ticks_over_pwm", 0)):
-        tf = _minimal(control.ss2tf(sys[row, 0]))
+        tf = minimal(control.ss2tf(sys[row, 0]))
         tf = control.tf(tf.num[0][0], tf.den[0][0], inputs=["duty"],
                         outputs=[sys.output_labels[row]], name=key)
         out[key] = _describe(tf, "ticks per unit duty")

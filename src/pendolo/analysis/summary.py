@@ -19,7 +19,7 @@ def _tf_dict(tf: Any) -> dict[str, Any]:
             "poles": np.asarray(tf.poles())}
 
 
-def model_summary(params: RigParams) -> dict[str, Any]:
+def model_summary(params: RigParams, *, rig: bool = False) -> dict[str, Any]:
     """Parameters, derived values, equilibria, linear model and transfer functions.
 
     Returns
@@ -31,11 +31,13 @@ def model_summary(params: RigParams) -> dict[str, Any]:
         upright, ``states``, ``inputs``, ``outputs``), ``tf`` (``phi_over_force``,
         ``x_over_force``, ``x_over_phi``, each ``{num, den, zeros, poles}`` with ``den``
         monic, highest power first) and ``poles.open_loop`` (of Phi/U). Complex numbers stay
-        complex; the CLI writes them as ``[re, im]``.
+        complex; the CLI writes them as ``[re, im]``. With ``rig=True`` also ``rig_tf``:
+        the complete plant from PWM duty to ticks (``phi_ticks_over_pwm`` = L_Phi,
+        ``x_ticks_over_pwm``), see :func:`pendolo.analysis.rig_linear.rig_transfer_functions`.
     """
     cp, sn = params.cartpole, params.sensors
     sys = linearize(params, "up")
-    return {
+    out: dict[str, Any] = {
         "params": params.to_dict(),
         "units": {f"{f.section}.{f.name}": f.unit for f in fields_of(params)},
         "derived": {"J": cp.J, "q": cp.q, "natural_frequency": cp.natural_frequency,
@@ -47,3 +49,9 @@ def model_summary(params: RigParams) -> dict[str, Any]:
         "tf": {k: _tf_dict(v) for k, v in transfer_functions(params, "up").items()},
         "poles": {"open_loop": open_loop_poles(params, "up")},
     }
+    if rig:
+        from pendolo.analysis.rig_linear import rig_transfer_functions
+
+        out["rig_tf"] = {key: {k: v for k, v in entry.items() if k != "tf"}
+                         for key, entry in rig_transfer_functions(params).items()}
+    return out

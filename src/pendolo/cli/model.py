@@ -13,6 +13,8 @@ ORDER = 20
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--rig", action="store_true",
+                        help="add the complete plant, PWM duty to encoder ticks (ch. 12-13)")
     add_json(parser)
 
 
@@ -81,13 +83,22 @@ def format_text(summary: dict[str, Any]) -> str:
         out.append(f"  {label:<6} = ({_poly(tf['num'])}) / ({_poly(tf['den'])})")
     poles = ", ".join(_complex(z) for z in summary["poles"]["open_loop"])
     out += ["", f"Open-loop poles of Phi/U: {poles}"]
+    if "rig_tf" in summary:
+        out += ["", "The complete rig, PWM duty to encoder ticks (motor, gearbox, pulley, encoders)"]
+        names = {"phi_ticks_over_pwm": "L_Phi = Phi_ticks/PWM", "x_ticks_over_pwm": "X_ticks/PWM"}
+        for key, label in names.items():
+            tf = summary["rig_tf"][key]
+            zeros = ", ".join(_complex(complex(*z)) for z in tf["zeros"]) or "none"
+            poles = ", ".join(_complex(complex(*z)) for z in tf["poles"])
+            out += [f"  {label} = ({_poly(tf['num'])}) / ({_poly(tf['den'])})",
+                    f"    gain {tf['gain']:.6g}; zeros {zeros}; poles {poles}"]
     return "\n".join(out)
 
 
 def run(args: argparse.Namespace) -> int:
     from pendolo.analysis.summary import model_summary
 
-    summary = model_summary(load(args))
+    summary = model_summary(load(args), rig=args.rig)
     if args.json:
         print_json(summary)
     else:
