@@ -31,7 +31,7 @@ def test_thesis_preset_values():
 
 def test_derived_quantities():
     p = preset()
-    assert p.cartpole.J == pytest.approx(9.175e-3, rel=1e-12)        # SPEC §3
+    assert pytest.approx(9.175e-3, rel=1e-12) == p.cartpole.J        # SPEC §3
     assert p.cartpole.q == pytest.approx(5.4277e-3, rel=1e-4)        # SPEC §3
     assert p.cartpole.natural_frequency == pytest.approx(5.4225, rel=1e-4)
     assert p.sensors.ticks_per_m == pytest.approx(101384.6, rel=1e-6)  # SPEC §1, 39540/0.39
@@ -41,7 +41,7 @@ def test_derived_quantities():
 def test_consistent_rod_preset():
     p = preset("consistent-rod")
     # SPEC §7: uniform rod of length 2L, I_cm = m (2L)^2 / 12 = 0.11 * 0.25 / 12
-    assert p.cartpole.I == pytest.approx(0.11 * 0.25 / 12, rel=1e-12)
+    assert pytest.approx(0.11 * 0.25 / 12, rel=1e-12) == p.cartpole.I
     assert p.cartpole.I != preset().cartpole.I
     assert p.motor == preset().motor
 

@@ -108,7 +108,7 @@ def test_transfer_functions_with_pivot_friction():
     # with eta the closed forms change; the linear model is still what ss2tf says
     p = params_from_mapping({"cartpole": {"eta": 0.01}})
     tfs = transfer_functions(p)
-    num, den = monic(tfs["x_over_phi"])
+    num, _den = monic(tfs["x_over_phi"])
     cp = p.cartpole
     # X/Phi = (J s^2 + eta s - m g L) / (m L s^2)
     assert np.allclose(num, np.array([cp.J, cp.eta, -cp.m * cp.g * cp.L]) / (cp.m * cp.L))

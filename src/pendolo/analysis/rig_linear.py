@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from pendolo.analysis.linear import minimal, jacobians, monic
+from pendolo.analysis.linear import jacobians, minimal, monic
 from pendolo.params import RigParams
 from pendolo.physics.motor import bridge_gain, effective_cartpole, motor_speed
 from pendolo.physics.rig import drive_force, state_size

@@ -84,7 +84,7 @@ def format_text(summary: dict[str, Any]) -> str:
     poles = ", ".join(_complex(z) for z in summary["poles"]["open_loop"])
     out += ["", f"Open-loop poles of Phi/U: {poles}"]
     if "rig_tf" in summary:
-        out += ["", "The complete rig, PWM duty to encoder ticks (motor, gearbox, pulley, encoders)"]
+        out += ["", "The complete rig, PWM duty to encoder ticks (motor, gears, pulley, encoders)"]
         names = {"phi_ticks_over_pwm": "L_Phi = Phi_ticks/PWM", "x_ticks_over_pwm": "X_ticks/PWM"}
         for key, label in names.items():
             tf = summary["rig_tf"][key]
