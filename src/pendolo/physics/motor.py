@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import replace
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -44,10 +44,13 @@ __all__ = [
     "MotorTimeConstants",
     "armature_current",
     "armature_voltage",
+    "armature_voltage_of",
     "back_emf_damping",
     "bridge_gain",
     "bridge_voltage",
+    "bridge_voltage_of",
     "cart_force",
+    "check_bridge",
     "effective_cartpole",
     "force_per_volt",
     "motor_dynamics",
@@ -65,7 +68,7 @@ Array = NDArray[np.float64]
 BRIDGE_MODES = ("brake", "coast")
 
 
-def _check_bridge(bridge: str) -> None:
+def check_bridge(bridge: str) -> None:
     if bridge not in BRIDGE_MODES:
         raise ValueError(f"unknown bridge {bridge!r}; expected one of 'brake', 'coast'")
 
@@ -140,6 +143,25 @@ def effective_cartpole(params: RigParams) -> CartPoleParams:
 
 # --- H-bridge (thesis ch. 9) ----------------------------------------------------------
 
+def bridge_voltage_of(duty: Any, V_max: float, dead_band: float) -> Any:
+    """:func:`bridge_voltage` on plain numbers or arrays: the one copy of the H-bridge law.
+
+    Uses ufuncs only, so numpy arrays, floats and a JIT compiler all take it unchanged.
+    """
+    d = np.minimum(np.maximum(duty, -1.0), 1.0)
+    frac = np.minimum(np.maximum((np.abs(d) - dead_band) / (1.0 - dead_band), 0.0), 1.0)
+    return V_max * np.sign(d) * frac            # never past full scale
+
+
+def armature_voltage_of(duty: Any, omega: Any, K: float, V_max: float, dead_band: float,
+                        coast: bool) -> Any:
+    """:func:`armature_voltage` on plain numbers or arrays (``coast``: bridge disabled)."""
+    if coast:
+        # floating terminals, clamped to the supply by the freewheel diodes
+        return np.minimum(np.maximum(K * omega, -V_max), V_max) + 0.0 * duty
+    return bridge_voltage_of(duty, V_max, dead_band)
+
+
 def bridge_voltage(duty: ArrayLike, motor: MotorParams) -> Array:
     """Armature voltage [V] the H-bridge applies for a PWM duty.
 
@@ -160,10 +182,8 @@ def bridge_voltage(duty: ArrayLike, motor: MotorParams) -> Array:
     >>> bridge_voltage([-2.0, 0.5], MotorParams()).tolist()
     [-24.0, 12.0]
     """
-    d = np.clip(np.asarray(duty, dtype=float), -1.0, 1.0)
-    d0 = motor.dead_band
-    frac = np.clip((np.abs(d) - d0) / (1.0 - d0), 0.0, 1.0)     # never past full scale
-    result: Array = motor.V_max * np.sign(d) * frac
+    result: Array = bridge_voltage_of(np.asarray(duty, dtype=float), motor.V_max,
+                                      motor.dead_band)
     return result
 
 
@@ -204,12 +224,12 @@ def armature_voltage(duty: ArrayLike, omega: ArrayLike, motor: MotorParams, *,
     opens decays through ``R_a`` with ``L_a / R_a``, where real diodes would force it down
     faster (``L_a di/dt = -V_max``). Both agree for ``L_a -> 0``.
     """
-    _check_bridge(bridge)
-    if bridge == "brake":
-        return bridge_voltage(duty, motor)
-    w = np.asarray(omega, dtype=float)
-    result: Array = np.clip(motor.K * w, -motor.V_max, motor.V_max)
-    return np.broadcast_to(result, np.broadcast_shapes(result.shape, np.shape(duty))).copy()
+    check_bridge(bridge)
+    result: Array = armature_voltage_of(np.asarray(duty, dtype=float),
+                                        np.asarray(omega, dtype=float), motor.K, motor.V_max,
+                                        motor.dead_band, bridge == "coast")
+    return np.broadcast_to(result, np.broadcast_shapes(np.shape(result), np.shape(duty),
+                                                       np.shape(omega))).copy()
 
 
 def armature_current(V_a: ArrayLike, omega: ArrayLike, motor: MotorParams) -> Array:

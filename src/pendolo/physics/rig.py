@@ -26,15 +26,19 @@ inertia and friction reflected onto the cart
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from pendolo.params import RigParams
-from pendolo.physics.cartpole import dynamics, tap
+from pendolo.physics.cartpole import accelerations_of, tap
 from pendolo.physics.motor import (
     armature_current,
     armature_voltage,
+    armature_voltage_of,
     cart_force,
+    check_bridge,
     effective_cartpole,
     motor_speed,
 )
@@ -43,7 +47,9 @@ __all__ = [
     "STATE_NAMES",
     "drive_force",
     "rest_state",
+    "rig_constants",
     "rig_current",
+    "rig_derivative_of",
     "rig_dynamics",
     "rig_tap",
     "state_size",
@@ -104,6 +110,39 @@ def drive_force(state: ArrayLike, duty: ArrayLike, params: RigParams, *,
     return cart_force(params.motor.K * i_a, params.motor)
 
 
+def rig_derivative_of(x_d: Any, th: Any, th_d: Any, i_a: Any, duty: Any, F_ext: Any,
+                      M: float, m: float, L: float, J: float, g: float, b: float, eta: float,
+                      K: float, R_a: float, L_a: float, tau_m: float, r: float, V_max: float,
+                      dead_band: float, coast: bool) -> tuple[Any, Any, Any]:
+    """The rig's equations on plain numbers or arrays: ``(x_dd, theta_dd, di_a/dt)``.
+
+    The one copy of the composed plant (module docstring), built on
+    :func:`~pendolo.physics.cartpole.accelerations_of` and
+    :func:`~pendolo.physics.motor.armature_voltage_of`; ``M`` and ``b`` are the effective
+    ones (rotor reflected). With ``L_a == 0`` the current is algebraic, ``i_a`` is ignored
+    and ``di_a/dt`` is 0. Arithmetic and ufuncs only, so a JIT compiler takes it as is.
+    """
+    omega = x_d * tau_m / r                                     # omega = x_d tau_m / r
+    V_a = armature_voltage_of(duty, omega, K, V_max, dead_band, coast)   # H-bridge (ch. 9)
+    if L_a == 0.0:
+        i_a = (V_a - K * omega) / R_a                           # (V_a - K omega) / R_a
+        di_a = 0.0 * i_a
+    else:
+        di_a = (V_a - R_a * i_a - K * omega) / L_a              # L_a di/dt = V - R i - K w
+    F = K * i_a * tau_m / r + F_ext                             # F = C_m tau_m / r
+    x_dd, th_dd = accelerations_of(x_d, th, th_d, F, M, m, L, J, g, b, eta)
+    return x_dd, th_dd, di_a
+
+
+def rig_constants(params: RigParams, *, bridge: str = "brake") -> tuple[Any, ...]:
+    """The constant arguments of :func:`rig_derivative_of`, from ``M`` to ``coast``."""
+    p = _rig(params)
+    check_bridge(bridge)
+    cp, mo = effective_cartpole(p), p.motor
+    return (cp.M, cp.m, cp.L, cp.J, cp.g, cp.b, cp.eta, mo.K, mo.R_a, mo.L_a, mo.tau_m,
+            mo.r, mo.V_max, mo.dead_band, bridge == "coast")
+
+
 def rig_dynamics(state: ArrayLike, duty: ArrayLike, params: RigParams, *,
                  disturbance: ArrayLike = 0.0, bridge: str = "brake") -> Array:
     """State derivative of the whole rig for a PWM duty (thesis ch. 10).
@@ -136,19 +175,12 @@ def rig_dynamics(state: ArrayLike, duty: ArrayLike, params: RigParams, *,
     """
     p = _rig(params)
     s_ = _state(state, p)
-    mo, cp = p.motor, effective_cartpole(p)
-    omega = motor_speed(s_[..., 1], mo)                         # omega = x_d tau_m / r
-    V_a = armature_voltage(duty, omega, mo, bridge=bridge)      # H-bridge (ch. 9)
-    if s_.shape[-1] == 4:
-        i_a = armature_current(V_a, omega, mo)                  # (V_a - K omega) / R_a
-        F = cart_force(mo.K * i_a, mo) + np.asarray(disturbance, dtype=float)
-        return dynamics(s_, F, cp)
-    i_a = s_[..., 4]
-    F = cart_force(mo.K * i_a, mo) + np.asarray(disturbance, dtype=float)
-    d4 = dynamics(s_[..., :4], F, cp)
-    # L_a di_a/dt = V_a - R_a i_a - K omega                                      (ch. 8)
-    di = np.broadcast_to((V_a - mo.R_a * i_a - mo.K * omega) / mo.L_a, d4.shape[:-1])
-    return np.concatenate([d4, di[..., None]], axis=-1)
+    i_a = s_[..., 4] if s_.shape[-1] == 5 else 0.0
+    x_dd, th_dd, di_a = rig_derivative_of(
+        s_[..., 1], s_[..., 2], s_[..., 3], i_a, np.asarray(duty, dtype=float),
+        np.asarray(disturbance, dtype=float), *rig_constants(p, bridge=bridge))
+    parts = [s_[..., 1], x_dd, s_[..., 3], th_dd] + ([di_a] if s_.shape[-1] == 5 else [])
+    return np.stack(np.broadcast_arrays(*parts), axis=-1)
 
 
 def rig_tap(state: ArrayLike, impulse: ArrayLike, params: RigParams) -> Array:

@@ -1,0 +1,102 @@
+"""``pendolo simulate``: the board's controller in the loop with the simulated rig."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from pendolo.cli._common import add_json, load, print_json, write_atomic
+from pendolo.errors import InputError
+
+NAME = "simulate"
+HELP = "run the controller in the loop with the rig (sampled data, quantised encoders)"
+ORDER = 40
+
+SCALINGS = ("continuous", "per-sample", "berk")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--controller", choices=["cascade"], default="cascade",
+                        help="the controller: the thesis' double PID loop (default)")
+    parser.add_argument("--gains", default="theory", metavar="theory|practical|FILE",
+                        help="gain preset or TOML gain file (default: theory)")
+    parser.add_argument("--scaling", choices=SCALINGS, default=None,
+                        help="override the gain set's reading of Ki and Kd (see docs)")
+    parser.add_argument("--scenario", default="tap", metavar="tap[:NS]|tilt:DEG|pulse:N:S|start",
+                        help="what happens when the rod is let go (default: tap, 1 N s)")
+    parser.add_argument("--duration", type=float, default=10.0, metavar="S",
+                        help="simulated time after the release [s] (default 10)")
+    parser.add_argument("--ts", type=float, default=None, metavar="S",
+                        help="sample period [s] (default: the parameters' T_s, 0.005)")
+    parser.add_argument("--noise", type=float, default=0.0, metavar="TICKS",
+                        help="encoder edge jitter, standard deviation [ticks] (default 0)")
+    parser.add_argument("--delay", action="store_true",
+                        help="apply each duty one sample late (computation delay)")
+    parser.add_argument("--ideal-sensing", action="store_true",
+                        help="exact, unquantised ticks instead of whole counts")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the encoder noise")
+    add_json(parser)
+    parser.add_argument("--csv", metavar="F.csv", help="write the time series as CSV")
+    parser.add_argument("--plot", metavar="F.png", help="draw phi, x, setpoint and duty")
+
+
+def _gains(args: argparse.Namespace) -> Any:
+    from dataclasses import replace
+
+    from pendolo.controllers.gains import load_gains
+
+    gains = load_gains(args.gains)
+    return replace(gains, scaling=args.scaling) if args.scaling else gains
+
+
+def run(args: argparse.Namespace) -> int:
+    params = load(args)
+    if args.noise < 0 or args.noise != args.noise:
+        raise InputError(f"--noise must be >= 0 ticks, got {args.noise!r}")
+    gains = _gains(args)
+    from pendolo.sim import simulate
+
+    traj = simulate(params, gains=gains, scenario=args.scenario, duration=args.duration,
+                    T_s=args.ts, noise=args.noise, delay=args.delay,
+                    ideal_sensing=args.ideal_sensing, seed=args.seed)
+    traj.meta["gains"] = args.gains + (f" ({args.scaling})" if args.scaling else "")
+    outputs: list[tuple[str, bytes | str]] = []
+    if args.csv:
+        outputs.append((args.csv, traj.to_csv()))
+    if args.plot:
+        from pendolo.viz.plots import figure_png, plot_trajectory
+
+        fig, _ = plot_trajectory(traj)
+        outputs.append((args.plot, figure_png(fig)))
+    for path, data in outputs:
+        write_atomic(path, data)
+    doc = {"metrics": traj.metrics().as_dict(),
+           "events": [e.as_dict() for e in traj.events],
+           "final_mode": traj.meta["final_mode"], "fault_reason": traj.meta["fault_reason"],
+           "gains": gains.to_dict(), "scenario": traj.meta["scenario"], "T_s": traj.meta["T_s"],
+           "duration_s": traj.meta["duration"], "release_t": traj.disturbance_t}
+    if args.json:
+        print_json(doc)
+        return 0
+    m = doc["metrics"]
+
+    def sec(v: float | None) -> str:
+        return "never" if v is None else f"{v:.3f} s"
+
+    print(f"Scenario {doc['scenario']}, gains {args.gains} "
+          f"(scaling {gains.scaling}), T_s = {1e3 * doc['T_s']:g} ms, {doc['duration_s']:g} s")
+    print(f"  phi settles into +-0.5 deg:  {sec(m['phi_settle_s'])}")
+    print(f"  x settles into +-5 mm:       {sec(m['x_settle_s'])}")
+    print(f"  peak |phi| {m['peak_phi_deg']:.2f} deg, peak |x| {100 * m['peak_x_m']:.2f} cm, "
+          f"peak |duty| {m['peak_duty']:.3f}, RMS duty {m['rms_duty']:.3f}, "
+          f"saturated {m['time_saturated_s']:.3f} s")
+    print(f"  final mode {doc['final_mode']}"
+          + (f": {doc['fault_reason']}" if doc["fault_reason"] else ""))
+    notable = [e for e in traj.events if e.kind != "saturation"]
+    for e in notable[:12]:
+        print(f"  t = {e.t:8.3f} s  {e.kind:<12} {e.detail}")
+    if len(notable) > 12:
+        print(f"  ... {len(notable) - 12} more events (--json lists them all)")
+    for path, _ in outputs:
+        print(f"wrote {path}")
+    return 0

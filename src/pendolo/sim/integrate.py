@@ -1,0 +1,134 @@
+"""Fixed-step RK4 over one sample period, the duty held (zero-order hold).
+
+The controller's duty is constant between samples, so the rig is integrated from one
+sample to the next by classic fourth-order Runge-Kutta with ``n`` equal sub-steps; its
+error against scipy's DOP853 is checked by the tests (below 1e-6 in every state over
+15 s of closed loop).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pendolo.params import RigParams
+from pendolo.physics.rig import rig_dynamics
+
+__all__ = ["INTEGRATORS", "CompiledRigStepper", "RigStepper", "ScipyRigStepper", "rk4", "stepper"]
+
+Array = NDArray[np.float64]
+
+
+def rk4(f: Callable[[Array], Array], y: Array, h: float, n: int) -> Array:
+    """``n`` classic RK4 steps of size ``h`` [s] of the autonomous ``y' = f(y)``."""
+    for _ in range(n):
+        k1 = f(y)
+        k2 = f(y + 0.5 * h * k1)
+        k3 = f(y + 0.5 * h * k2)
+        k4 = f(y + h * k3)
+        y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return y
+
+
+class RigStepper:
+    """Advance the rig by one sample period with the duty held.
+
+    Parameters
+    ----------
+    params : RigParams
+    T_s : float
+        Sample period [s].
+    bridge : {"brake", "coast"}
+        H-bridge mode, see :func:`pendolo.physics.rig.rig_dynamics`.
+    h_max : float
+        Largest RK4 sub-step [s]. With ``L_a > 0`` the sub-step is also kept below the
+        electrical time constant ``L_a / R_a``, where explicit RK4 would go unstable.
+    """
+
+    def __init__(self, params: RigParams, T_s: float, *, bridge: str = "brake",
+                 h_max: float = 1e-3) -> None:
+        self.params = params
+        self.T_s = float(T_s)
+        self.bridge = bridge
+        mo = params.motor
+        if mo.L_a > 0.0:
+            h_max = min(h_max, mo.L_a / mo.R_a)
+        self.substeps = max(1, math.ceil(self.T_s / h_max - 1e-9))
+        self.h = self.T_s / self.substeps
+
+    def advance(self, state: Array, duty: float, disturbance: float = 0.0) -> Array:
+        """The state one sample period later [SI], from ``state`` with ``duty`` held.
+
+        Raises FloatingPointError when the state becomes non-finite.
+        """
+        p, bridge = self.params, self.bridge
+
+        def f(y: Array) -> Array:
+            return rig_dynamics(y, duty, p, disturbance=disturbance, bridge=bridge)
+
+        y = rk4(f, np.asarray(state, dtype=float), self.h, self.substeps)
+        if not np.all(np.isfinite(y)):
+            raise FloatingPointError("non-finite rig state")
+        return y
+
+
+class CompiledRigStepper(RigStepper):
+    """:class:`RigStepper` on the compiled kernel (:mod:`pendolo.sim.kernel`): same cores."""
+
+    def __init__(self, params: RigParams, T_s: float, *, bridge: str = "brake",
+                 h_max: float = 1e-3) -> None:
+        from pendolo.sim.kernel import constants
+
+        super().__init__(params, T_s, bridge=bridge, h_max=h_max)
+        self._c = constants(params, bridge=bridge)
+
+    def advance(self, state: Array, duty: float, disturbance: float = 0.0) -> Array:
+        from pendolo.sim.kernel import advance
+
+        result: Array = advance(state, float(duty), float(disturbance), self.h,
+                                self.substeps, self._c)
+        return result
+
+
+class ScipyRigStepper(RigStepper):
+    """The obvious peer: scipy's ``solve_ivp`` called once per sample period.
+
+    Parameters as :class:`RigStepper`, plus the method and tolerances of ``solve_ivp``
+    (default DOP853 at ``rtol = 1e-10``, ``atol = 1e-12``).
+    """
+
+    def __init__(self, params: RigParams, T_s: float, *, bridge: str = "brake",
+                 method: str = "DOP853", rtol: float = 1e-10, atol: float = 1e-12) -> None:
+        super().__init__(params, T_s, bridge=bridge)
+        self.method, self.rtol, self.atol = method, rtol, atol
+
+    def advance(self, state: Array, duty: float, disturbance: float = 0.0) -> Array:
+        from scipy.integrate import solve_ivp
+
+        p, bridge = self.params, self.bridge
+        sol = solve_ivp(lambda t, y: rig_dynamics(y, duty, p, disturbance=disturbance,
+                                                  bridge=bridge),
+                        (0.0, self.T_s), np.asarray(state, dtype=float), method=self.method,
+                        rtol=self.rtol, atol=self.atol)
+        y: Array = sol.y[:, -1]
+        if not sol.success or not np.all(np.isfinite(y)):
+            raise FloatingPointError("non-finite rig state")
+        return y
+
+
+INTEGRATORS = {"rk4": CompiledRigStepper, "rk4-numpy": RigStepper, "scipy": ScipyRigStepper}
+
+
+def stepper(name: str, params: RigParams, T_s: float, *, bridge: str = "brake") -> RigStepper:
+    """The integrator called ``name``: ``rk4`` (compiled, the default), ``rk4-numpy``
+    (the same RK4 on numpy) or ``scipy`` (``solve_ivp`` DOP853 per sample)."""
+    try:
+        cls = INTEGRATORS[name]
+    except KeyError:
+        raise ValueError(f"unknown integrator {name!r}; expected one of "
+                         f"{', '.join(INTEGRATORS)}") from None
+    result: RigStepper = cls(params, T_s, bridge=bridge)
+    return result

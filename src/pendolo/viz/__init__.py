@@ -1,0 +1,1 @@
+"""Figures: one small plotting module, one style, units on every axis."""

@@ -1,0 +1,69 @@
+"""``pendolo simulate``: JSON metrics and events, CSV and plot files, bad input."""
+
+import json
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import pytest
+
+from pendolo.cli import main
+from pendolo.sim import simulate
+from pendolo.viz.plots import plot_trajectory
+
+KEYS = {"phi_settle_s", "x_settle_s", "peak_phi_deg", "peak_x_m", "peak_duty", "rms_duty"}
+
+
+@pytest.mark.parametrize("gains", ["theory", "practical"])
+def test_tap_json(gains, capsys):
+    assert main(["simulate", "--gains", gains, "--scenario", "tap", "--duration", "10",
+                 "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert KEYS <= set(doc["metrics"])
+    assert all(set(e) >= {"kind", "t"} for e in doc["events"])
+    # a run that never settles reports null, not a number
+    assert doc["metrics"]["phi_settle_s"] is None
+    assert any(e["kind"] in ("fall", "limit_switch", "end_stop") for e in doc["events"])
+
+
+def test_files_and_text(tmp_path, capsys):
+    csv_path, png = tmp_path / "run.csv", tmp_path / "run.png"
+    assert main(["simulate", "--scenario", "tilt:1", "--scaling", "per-sample", "--duration",
+                 "1", "--ts", "0.002", "--csv", str(csv_path), "--plot", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert "scaling per-sample" in out and "T_s = 2 ms" in out and f"wrote {png}" in out
+    assert csv_path.read_text().startswith("t,x,x_dot,theta")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    ("argv", "key"),
+    [(["--duration", "-2"], "duration"),
+     (["--scenario", "spin"], "scenario"),
+     (["--gains", "nope"], "nope"),
+     (["--noise", "-1"], "--noise"),
+     (["--ts", "5"], "T_s")],
+)
+def test_bad_input_is_one_line_exit_2(argv, key, capsys, tmp_path):
+    png = tmp_path / "never.png"
+    assert main(["simulate", *argv, "--plot", str(png)]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and len(err.strip().splitlines()) == 1 and key in err
+    assert not png.exists()
+
+
+def test_plot_shows_what_it_says():
+    run = simulate(scenario="tap", duration=1.0)
+    fig, axes = plot_trajectory(run)
+    try:
+        assert [ax.get_ylabel() for ax in axes] == ["phi [deg]", "x [cm]", "duty [-]"]
+        assert axes[-1].get_xlabel() == "time t [s]"
+        labels = [line.get_label() for line in axes[0].get_lines()]
+        assert "rod angle phi" in labels and "rod setpoint (from PID_X)" in labels
+        assert "release" in labels   # events are marked
+        assert "scenario tap" in fig._suptitle.get_text()
+        assert len(axes[2].get_lines()[0].get_xdata()) == run.t.size
+    finally:
+        plt.close(fig)
