@@ -15,7 +15,10 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	mkdir -p out
-	$(BIN)/pendolo model
+	$(BIN)/pendolo model --rig
+	$(BIN)/pendolo openloop --plot out/openloop.png
+	$(BIN)/pendolo simulate --gains theory --scenario tap --plot out/closed_loop_theory.png
+	$(BIN)/pendolo simulate --gains practical --scenario tap --plot out/closed_loop_practical.png
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
