@@ -9,7 +9,7 @@ import pytest
 from pendolo.cli import build_parser, main
 
 # Extra arguments a command needs besides --params to get as far as loading them.
-EXTRA_ARGS: dict[str, list[str]] = {}
+EXTRA_ARGS: dict[str, list[str]] = {"identify": ["motor", "--csv", "x.csv"]}
 
 
 def command_names():
