@@ -28,7 +28,7 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
-from pendolo.errors import ParameterError
+from pendolo.errors import InputError, ParameterError
 
 __all__ = [
     "PRESETS",
@@ -41,6 +41,7 @@ __all__ = [
     "TimingParams",
     "fields_of",
     "load_params",
+    "load_toml",
     "params_from_mapping",
     "preset",
     "to_toml",
@@ -311,25 +312,36 @@ def params_from_mapping(data: Mapping[str, Any], *, base: RigParams | None = Non
     return replace(base, **updates)
 
 
+def load_toml(path: str | Path, build: Any, *, what: str,
+              error: type[InputError] = ParameterError) -> Any:
+    """Read a TOML file and ``build(data)``; every failure is ``error("PATH: ...")``.
+
+    The one reader of the package's TOML files (parameters, gain sets): a missing file,
+    bad TOML, and whatever ``build`` rejects all become one line that starts with the path.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise error(f"{path}: cannot read {what} ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{path}: not valid TOML ({exc})") from None
+    try:
+        return build(data)
+    except InputError as exc:
+        raise error(f"{path}: {exc}") from None
+
+
 def load_params(path: str | Path) -> RigParams:
     """Load a TOML parameter file; what it leaves out comes from its preset.
 
     Errors (missing file, TOML syntax, unknown key, bad value) raise :class:`ParameterError`
     with a one-line message that starts with the file name.
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ParameterError(f"{path}: cannot read parameter file ({exc.strerror})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{path}: not valid TOML ({exc})") from None
-    try:
-        return params_from_mapping(data)
-    except ParameterError as exc:
-        raise ParameterError(f"{path}: {exc}") from None
+    params: RigParams = load_toml(path, params_from_mapping, what="parameter file")
+    return params
 
 
 def fields_of(params: RigParams) -> list[FieldInfo]:

@@ -39,10 +39,10 @@ def test_presets_are_the_thesis_numbers() -> None:
 
 def test_load_gains_by_name_and_unknown_name() -> None:
     assert load_gains("theory") is GAIN_PRESETS["theory"]
-    with pytest.raises(InputError, match=r"gains must be a preset \(theory, practical\) or a "
+    with pytest.raises(InputError, match=r"gains must be a preset \(theory, practical, tuned\) or a "
                                          r"TOML file, got 'nonsense'"):
         load_gains("nonsense")
-    with pytest.raises(InputError, match="gain preset must be one of theory, practical, got"):
+    with pytest.raises(InputError, match="gain preset must be one of theory, practical, tuned, got"):
         gain_preset("best")
 
 
@@ -75,7 +75,7 @@ def test_a_file_over_a_preset(tmp_path: Path) -> None:
     ('preset = "theory"\nphi_setpoint_limit_ticks = 0\n',
      "phi_setpoint_limit_ticks must be > 0 ticks, got 0.0"),
     ('preset = 3\n', "preset must be a string, got 3"),
-    ('preset = "best"\n', "gain preset must be one of theory, practical, got 'best'"),
+    ('preset = "best"\n', "gain preset must be one of theory, practical, tuned, got 'best'"),
     ("kp_phi = 0.1\n", "missing key ki_phi: a gain file without a preset needs all of"),
     ('preset = "theory"\nscaling = "berk"\nki_phi = -1.0\n',
      "ki_phi must have the sign of kp_phi with scaling 'berk', got ki_phi=-1.0"),

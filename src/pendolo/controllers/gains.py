@@ -19,7 +19,13 @@ Presets
     pratico"): PID_Phi Kp 0.16, Ki 3; PID_X Kp -0.003, Kd -0.00004; the table has no Kd_Phi
     and Ki_X, which stay 0 as in theory. SPEC §5.
 
-Both presets carry ``scaling = "continuous"``: the thesis never says how its integral and
+``tuned``
+    The gains of ``pendolo tune`` (:mod:`pendolo.design.tuning`) for the thesis preset: a
+    PD-PD cascade that keeps the thesis' promise after the 1 N s tap (phi within +-0.5 deg
+    in 1 s, the cart within +-5 mm in 10 s) on the nominal rig and with R_a, b or V_max
+    off by +-20 %, in the thesis' units and signs.
+
+All presets carry ``scaling = "continuous"``: the thesis never says how its integral and
 derivative gains are scaled by the sample period (SPEC §5-6), and that reading is the one
 its continuous-time design (Simulink, Nyquist) implies. Which reading makes each set behave
 as the thesis claims is an open question for the analysis, not settled here.
@@ -31,7 +37,6 @@ This module runs on CPython only (``tomllib``, dataclasses); the board needs ``p
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
@@ -40,6 +45,7 @@ from typing import TYPE_CHECKING, Any
 from pendolo.controllers.cascade import CascadeController
 from pendolo.controllers.pid import SCALINGS
 from pendolo.errors import InputError
+from pendolo.params import load_toml
 
 if TYPE_CHECKING:
     from pendolo.params import RigParams
@@ -129,6 +135,10 @@ GAIN_PRESETS: dict[str, GainSet] = {
     # thesis ch. 18 table "valore pratico"; SPEC §5
     "practical": GainSet(kp_phi=0.16, ki_phi=3.0, kd_phi=0.0,
                          kp_x=-0.003, ki_x=0.0, kd_x=-0.00004),
+    # `pendolo tune` on the thesis preset (pendolo.design.tuning, docs/tuning.md), rounded
+    # to 4 digits; tests/design/test_tuning.py re-verifies it on the nominal and +-20 % rigs
+    "tuned": GainSet(kp_phi=0.02432, ki_phi=0.0, kd_phi=0.003065,
+                     kp_x=-0.001663, ki_x=0.0, kd_x=-0.001236),
 }
 """The thesis' gain sets by name (module docstring)."""
 
@@ -139,7 +149,7 @@ def gain_preset(name: str) -> GainSet:
     Parameters
     ----------
     name : str
-        One of :data:`GAIN_PRESETS` (``"theory"``, ``"practical"``).
+        One of :data:`GAIN_PRESETS` (``"theory"``, ``"practical"``, ``"tuned"``).
 
     Examples
     --------
@@ -202,18 +212,8 @@ def load_gains(name_or_path: str | Path) -> GainSet:
     if not path.exists() and not path.suffix:
         raise InputError(f"gains must be a preset ({', '.join(GAIN_PRESETS)}) or a TOML file,"
                          f" got {str(name_or_path)!r}")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read gain file ({exc.strerror})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{path}: not valid TOML ({exc})") from None
-    try:
-        return gains_from_mapping(data)
-    except InputError as exc:
-        raise InputError(f"{path}: {exc}") from None
+    gains: GainSet = load_toml(path, gains_from_mapping, what="gain file", error=InputError)
+    return gains
 
 
 def to_toml(gains: GainSet, *, title: str = "pendolo gain set") -> str:
