@@ -1,0 +1,321 @@
+"""The report builder: sections in, HTML and a JSON sidecar out.
+
+A section is a function ``section(ctx) -> Section``. The builder calls each in order
+with one shared :class:`Context` (the parameters, the options, a cache of computed
+results so sections share simulations), renders its parts (HTML text,
+:class:`~pendolo.report.html.Table`, :class:`~pendolo.report.html.Plot`) and records
+every table's raw values, every figure and every command in the sidecar, so a test can
+compare the report's numbers with what the commands print.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import re
+import shlex
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pendolo import __version__
+from pendolo.errors import InputError
+from pendolo.params import RigParams, preset
+from pendolo.report.html import Plot, Table, page, png_bytes, render_plot, render_table
+
+__all__ = [
+    "Context",
+    "Part",
+    "Progress",
+    "Report",
+    "ReportOptions",
+    "Section",
+    "SectionFunction",
+    "build_report",
+    "write_report",
+]
+
+Part = str | Table | Plot
+"""What a section is made of: raw HTML, a table, or a figure."""
+
+
+@dataclass(frozen=True)
+class ReportOptions:
+    """How long the report's runs are, and the figures' resolution.
+
+    Attributes
+    ----------
+    openloop_s : float
+        Length of the open-loop tap [s] (the thesis' plot: 60 s).
+    closedloop_s : float
+        Simulated time after the release in the closed-loop runs [s].
+    filmstrip_s : float
+        Part of the closed-loop run the filmstrip shows, from the release [s].
+    filmstrip_frames : int
+        Instants in the filmstrip.
+    fall_lengths : int
+        Rod lengths in the mass-distribution sweep, 0.1 to 1.5 m.
+    dpi : int
+        Resolution of the embedded figures.
+    """
+
+    openloop_s: float = 60.0
+    closedloop_s: float = 10.0
+    filmstrip_s: float = 1.5
+    filmstrip_frames: int = 6
+    fall_lengths: int = 57
+    dpi: int = 100
+
+    @classmethod
+    def quick(cls) -> ReportOptions:
+        """Short runs and coarse sweeps: a draft in a few seconds."""
+        return cls(openloop_s=8.0, closedloop_s=2.0, filmstrip_s=1.0, fall_lengths=8, dpi=60)
+
+
+@dataclass
+class Context:
+    """What every section sees: parameters, options, a cache.
+
+    Attributes
+    ----------
+    params : RigParams
+    options : ReportOptions
+    params_file : str or None
+        The ``--params`` file, for the commands the report prints.
+    cache : dict
+        Results computed once and shared by sections (see :meth:`cached`).
+    commands : list of str
+        Every command the sections have printed so far, in order.
+    """
+
+    params: RigParams
+    options: ReportOptions = field(default_factory=ReportOptions)
+    params_file: str | None = None
+    cache: dict[str, Any] = field(default_factory=dict)
+    commands: list[str] = field(default_factory=list)
+
+    @property
+    def thesis(self) -> bool:
+        """Whether the parameters are the thesis preset."""
+        return self.params == preset("thesis")
+
+    @property
+    def source(self) -> str:
+        """Where the parameters come from, in words."""
+        return f"parameter file {self.params_file}" if self.params_file else "preset thesis"
+
+    def cached(self, key: str, compute: Callable[[], Any]) -> Any:
+        """The result of ``compute()``, computed once per ``key``."""
+        if key not in self.cache:
+            self.cache[key] = compute()
+        return self.cache[key]
+
+    def command(self, name: str, *args: str) -> str:
+        """A command line with this report's ``--params``."""
+        words = ["pendolo", name]
+        if self.params_file:
+            words += ["--params", self.params_file]
+        return " ".join([*(shlex.quote(w) for w in words), *args])
+
+
+@dataclass
+class Section:
+    """One chapter of the report.
+
+    Attributes
+    ----------
+    title : str
+    parts : sequence of str, Table or Plot
+        In reading order; strings are HTML (use the helpers of :mod:`pendolo.report.html`).
+    chapter : str
+        The thesis chapters it follows, e.g. ``"ch. 6"``.
+    commands : list of str
+        Command lines that regenerate its numbers and figures.
+    data : dict
+        JSON-ready results for the sidecar (e.g. the whole ``pendolo model --json``).
+    key : str
+        Anchor and sidecar key; default: from the title.
+    """
+
+    title: str
+    parts: Sequence[Part]
+    chapter: str = ""
+    commands: list[str] = field(default_factory=list)
+    data: dict[str, Any] = field(default_factory=dict)
+    key: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.key:
+            self.key = re.sub(r"[^a-z0-9]+", "-", self.title.lower()).strip("-")
+
+    @property
+    def tables(self) -> list[Table]:
+        return [p for p in self.parts if isinstance(p, Table)]
+
+    @property
+    def plots(self) -> list[Plot]:
+        return [p for p in self.parts if isinstance(p, Plot)]
+
+
+SectionFunction = Callable[[Context], Section]
+Progress = Callable[[int, int, str, float], None]
+"""Called after each section with (number, of how many, title, seconds it took)."""
+
+
+@dataclass
+class Report:
+    """A built report: the HTML, the sidecar and the figures."""
+
+    html: str
+    data: dict[str, Any]
+    figures: dict[str, bytes]
+
+    @property
+    def titles(self) -> list[str]:
+        return [s["title"] for s in self.data["sections"]]
+
+
+def _render(section: Section, number: int, ctx: Context, figures: dict[str, bytes]
+            ) -> tuple[str, dict[str, Any]]:
+    """A section as HTML, and its record for the sidecar."""
+    from pendolo.cli._common import to_jsonable
+
+    out, tables, plots = [], {}, []
+    for part in section.parts:
+        if isinstance(part, Table):
+            if part.key in tables:
+                raise ValueError(f"section {section.key!r} has two tables {part.key!r}")
+            out.append(render_table(part, thesis=ctx.thesis))
+            tables[part.key] = to_jsonable(part.as_dict(ctx.thesis))
+        elif isinstance(part, Plot):
+            if part.name in figures:
+                raise ValueError(f"two figures are named {part.name!r}")
+            png = figures[part.name] = png_bytes(part.fig, dpi=ctx.options.dpi)
+            out.append(render_plot(part.name, png, part.caption))
+            plots.append({"name": part.name, "caption": part.caption, "png_bytes": len(png)})
+        else:
+            out.append(part)
+    if section.commands:
+        cmds = "\n".join(html.escape(c) for c in section.commands)
+        out.append(f'<p class="repro">Reproduce:</p><pre>{cmds}</pre>')
+    chapter = f'<span class="ch">thesis {html.escape(section.chapter)}</span>' \
+        if section.chapter else ""
+    text = (f'<section id="{section.key}"><h2>{number}. {html.escape(section.title)}'
+            f'{chapter}</h2>\n' + "\n".join(out) + "\n</section>")
+    record = {"key": section.key, "title": section.title, "chapter": section.chapter,
+              "commands": section.commands, "tables": tables, "figures": plots,
+              "data": to_jsonable(section.data)}
+    return text, record
+
+
+def _header(ctx: Context, pending: Sequence[str]) -> str:
+    thesis = ("Values printed in the thesis are shown beside ours (shaded columns) with "
+              "the relative error." if ctx.thesis else
+              "These parameters are not the thesis' preset, so the thesis' printed values "
+              "and the relative errors are left out.")
+    later = ""
+    if pending:
+        later = ("<p class=\"meta\">Not yet in this report: "
+                 + "; ".join(html.escape(p) for p in pending) + ".</p>")
+    return ("<h1>The inverted pendulum on a rail: the thesis reproduced</h1>"
+            "<p class=\"meta\">From \"Il Pendolo Inverso — Modellizzazione, controllo e "
+            "realizzazione di un pendolo inverso su rotaia lineare\" (2017). Built by "
+            f"pendolo {__version__} from the {html.escape(ctx.source)}.</p>"
+            f"<p>{html.escape(thesis)} Chapter numbers refer to the thesis; every "
+            "section ends with the commands that regenerate its numbers and figures.</p>"
+            + later)
+
+
+def build_report(params: RigParams | None = None, *, params_file: str | None = None,
+                 options: ReportOptions | None = None,
+                 sections: Sequence[SectionFunction] | None = None,
+                 progress: Progress | None = None) -> Report:
+    """Build the thesis reproduction report.
+
+    Parameters
+    ----------
+    params : RigParams, optional
+        The rig (default: the thesis preset). With any other parameters the thesis'
+        columns are left out.
+    params_file : str, optional
+        The file ``params`` came from, named in the commands the report prints.
+    options : ReportOptions, optional
+        Run lengths; ``ReportOptions.quick()`` for a fast draft.
+    sections : sequence of callables, optional
+        ``section(ctx) -> Section`` in order; default :data:`pendolo.report.SECTIONS`.
+    progress : callable, optional
+        Called after each section (see :data:`Progress`).
+
+    Returns
+    -------
+    Report
+    """
+    from pendolo.report.sections import PENDING, SECTIONS
+
+    start = time.perf_counter()
+    ctx = Context(params if params is not None else preset(), options or ReportOptions(),
+                  params_file)
+    funcs = list(SECTIONS if sections is None else sections)
+    figures: dict[str, bytes] = {}
+    bodies, records, toc = [], [], []
+    for i, func in enumerate(funcs, 1):
+        t0 = time.perf_counter()
+        section = func(ctx)
+        ctx.commands.extend(c for c in section.commands if c not in ctx.commands)
+        text, record = _render(section, i, ctx, figures)
+        bodies.append(text)
+        records.append(record)
+        toc.append(f'<li><a href="#{section.key}">{html.escape(section.title)}</a></li>')
+        if progress is not None:
+            progress(i, len(funcs), section.title, time.perf_counter() - t0)
+    from pendolo.cli._common import to_jsonable
+
+    data = {"format": "pendolo-report/1", "pendolo_version": __version__,
+            "params_source": ctx.source, "thesis_columns": ctx.thesis,
+            "params": ctx.params.to_dict(), "options": asdict(ctx.options),
+            "sections": records, "commands": list(ctx.commands),
+            "build_s": time.perf_counter() - start}
+    doc = page("pendolo: the thesis reproduced", _header(ctx, PENDING),
+               "<h2>Contents</h2><ol>" + "".join(toc) + "</ol>", "\n".join(bodies),
+               f"pendolo {__version__} · {html.escape(ctx.source)}")
+    return Report(doc, to_jsonable(data), figures)
+
+
+def write_report(report: Report, path: str | Path, *,
+                 figures_dir: str | Path | None = None) -> dict[str, Any]:
+    """Write the HTML, its JSON sidecar and optionally the figures.
+
+    Every file is written atomically (a temporary file beside it, then a rename).
+
+    Parameters
+    ----------
+    report : Report
+    path : str or Path
+        The HTML file; the sidecar is the same path with ``.json``.
+    figures_dir : str or Path, optional
+        A directory (created if missing) for ``NAME.png``, one per figure.
+
+    Returns
+    -------
+    dict
+        ``html``, ``json`` (paths) and ``figures`` (the PNG paths written).
+    """
+    from pendolo.cli._common import write_atomic
+
+    path = Path(path)
+    if path.suffix.lower() not in (".html", ".htm"):
+        raise InputError(f"output must end in .html, got {str(path)!r}")
+    sidecar = path.with_suffix(".json")
+    written: list[str] = []
+    if figures_dir is not None:
+        folder = Path(figures_dir)
+        if folder.exists() and not folder.is_dir():
+            raise InputError(f"--figures must be a directory, got the file {str(folder)!r}")
+        folder.mkdir(parents=True, exist_ok=True)
+        for name, png in report.figures.items():
+            written.append(str(write_atomic(folder / f"{name}.png", png)))
+    write_atomic(sidecar, json.dumps(report.data, indent=1, allow_nan=False) + "\n")
+    write_atomic(path, report.html)
+    return {"html": str(path), "json": str(sidecar), "figures": written}

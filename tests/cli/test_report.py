@@ -1,0 +1,174 @@
+"""``pendolo report``: the file, its sidecar against ``model --json`` and ``simulate --json``."""
+
+import contextlib
+import io
+import json
+import re
+import shlex
+
+import pytest
+
+from pendolo.cli import main
+from pendolo.report import sections as report_sections
+from pendolo.report.sections import commands_section, errata_section
+
+MY_RIG = "[cartpole]\nM = 0.8\nL = 0.3\n"
+
+
+def run_json(argv):
+    """Run a command, return its JSON output (the command must succeed)."""
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(argv) == 0
+    return json.loads(buf.getvalue())
+
+
+def build(folder, *extra):
+    html = folder / "report.html"
+    doc = run_json(["report", "--quick", "-o", str(html), "--figures", str(folder / "fig"),
+                    "--json", *extra])
+    sidecar = json.loads((folder / "report.json").read_text())
+    return doc, html.read_text(encoding="utf-8"), sidecar
+
+
+@pytest.fixture(scope="module")
+def thesis(tmp_path_factory):
+    return build(tmp_path_factory.mktemp("thesis"))
+
+
+@pytest.fixture(scope="module")
+def my_rig(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("my_rig")
+    path = folder / "my_rig.toml"
+    path.write_text(MY_RIG)
+    return (*build(folder, "--params", str(path)), path)
+
+
+def section(sidecar, key):
+    return next(s for s in sidecar["sections"] if s["key"] == key)
+
+
+def column(table, name):
+    i = table["columns"].index(name)
+    return {row[0]: row[i] for row in table["rows"]}
+
+
+def test_files_and_json(thesis, tmp_path):
+    doc, html, sidecar = thesis
+    assert doc["html"].endswith("report.html") and doc["json"].endswith("report.json")
+    assert doc["sections"] == [s["title"] for s in sidecar["sections"]]
+    assert doc["thesis_columns"] is True and sidecar["params_source"] == "preset thesis"
+    assert len(doc["figures"]) == sum(len(s["figures"]) for s in sidecar["sections"])
+    for title in doc["sections"]:
+        assert title in html
+    assert "http://" not in html and "https://" not in html
+
+
+def test_model_numbers_are_those_of_pendolo_model(thesis):
+    _, html, sidecar = thesis
+    model = run_json(["model", "--rig", "--json"])
+    assert section(sidecar, "linear")["data"]["model"] == model
+    derived = column(section(sidecar, "rig")["tables"]["derived"], "value")
+    assert derived["J = I + m L^2, rod inertia about the pivot"] == model["derived"]["J"]
+    assert derived["q = (M + m) J - m^2 L^2"] == model["derived"]["q"]
+    assert derived["sqrt(m g L / J)"] == model["derived"]["natural_frequency"]
+    ours = column(section(sidecar, "linear")["tables"]["transfer"], "pendolo")
+    phi = model["tf"]["phi_over_force"]
+    assert ours["Phi/U monic numerator"] == phi["num"][0]
+    assert ours["Phi/U monic denominator, s coefficient"] == phi["den"][2]
+    assert ours["X/U numerator, s^0 coefficient"] == model["tf"]["x_over_force"]["num"][2]
+    plant = column(section(sidecar, "plant")["tables"]["complete_plant"], "pendolo")
+    L = model["rig_tf"]["phi_ticks_over_pwm"]
+    assert plant["L_Phi gain [ticks per unit duty]"] == L["gain"]
+    assert plant["L_Phi fast pole [1/s]"] == L["poles"][-1][0]
+    # the eigenvalues of the equilibria without friction, as pendolo model prints them
+    rows = section(sidecar, "equilibria")["tables"]["equilibria"]["rows"]
+    for eq in model["equilibria"]:
+        for which in ("reduced", "full"):
+            row = next(r for r in rows if r[:3] == [eq["name"], which, 0.0])
+            assert row[3] == eq[f"eigenvalues_{which}"]
+            assert row[4] == eq[f"linear_verdict_{which}"]
+    # and what the HTML shows is those numbers, formatted
+    assert f"{L['gain']:.6g}" in html and "5.0666" in html
+
+
+def _simulate_json(command):
+    """Run a `pendolo simulate ... --plot F` line from the report, without its plot."""
+    words = shlex.split(command)[1:]
+    i = words.index("--plot")
+    return run_json(words[:i] + words[i + 2:])
+
+
+def test_closed_loop_numbers_are_those_of_pendolo_simulate(thesis):
+    _, _, sidecar = thesis
+    closed = section(sidecar, "closed-loop")
+    table = closed["tables"]["metrics"]
+    names = [row[0] for row in table["rows"]]
+    assert names[:2] == ["theory", "practical"]
+    assert len(closed["commands"]) == len(names)
+    for name, command in zip(names, closed["commands"], strict=True):
+        assert f"--gains {name}" in command
+        doc = _simulate_json(command)
+        assert closed["data"]["closed_loop"][name]["metrics"] == doc["metrics"]
+        assert closed["data"]["closed_loop"][name]["events"] == doc["events"]
+        row = dict(zip(table["columns"], table["rows"][names.index(name)], strict=True))
+        assert row["phi settles [s]"] == doc["metrics"]["phi_settle_s"]
+        assert row["peak |x| [m]"] == doc["metrics"]["peak_x_m"]
+        assert row["final mode"] == doc["final_mode"]
+
+
+def test_open_loop_numbers_are_those_of_pendolo_openloop(thesis):
+    _, _, sidecar = thesis
+    ol = section(sidecar, "open-loop")
+    words = shlex.split(ol["commands"][0])[1:]
+    i = words.index("--plot")
+    doc = run_json(words[:i] + words[i + 2:])
+    assert ol["data"]["open_loop"] == doc
+    assert column(ol["tables"]["open_loop"], "pendolo")["cart displacement [m]"] \
+        == doc["cart_displacement_m"]
+
+
+def test_a_users_rig_has_no_thesis_columns(my_rig):
+    doc, html, sidecar, path = my_rig
+    assert doc["thesis_columns"] is False and sidecar["thesis_columns"] is False
+    assert sidecar["params"]["cartpole"]["M"] == 0.8 and sidecar["params"]["cartpole"]["L"] == 0.3
+    assert sidecar["params_source"] == f"parameter file {path}"
+    for s in sidecar["sections"]:
+        for table in s["tables"].values():
+            for name in table["columns"]:
+                assert "thesis" not in name and "rel. error" not in name and name != "status"
+    assert 'class="num thesis"' not in html and "thesis (ch. 12)" not in html
+    model = run_json(["model", "--params", str(path), "--rig", "--json"])
+    assert section(sidecar, "linear")["data"]["model"] == model
+    assert column(section(sidecar, "rig")["tables"]["derived"], "value")["rod length 2L"] == 0.6
+    assert all(f"--params {path}" in c for c in sidecar["commands"])
+    assert "http://" not in html and "https://" not in html
+    assert len(re.findall(r'<img src="data:image/png;base64,', html)) == len(doc["figures"])
+
+
+def test_progress_on_a_terminal_only(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(report_sections, "SECTIONS", [errata_section, commands_section])
+    out = tmp_path / "r.html"
+    assert main(["report", "-o", str(out)]) == 0
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr("sys.stderr.isatty", lambda: True)
+    assert main(["report", "-o", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert captured.err.splitlines()[0].startswith("[1/2] Errata (")
+    assert len(captured.err.splitlines()) == 2
+    assert f"wrote {out}" in captured.out
+
+
+@pytest.mark.parametrize(
+    ("argv", "key"),
+    [(["-o", "report.txt"], "report.txt"),
+     (["-o", "nowhere/r.html"], "nowhere"),
+     (["--figures", "afile"], "afile")],
+)
+def test_bad_output_is_one_line_exit_2(argv, key, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "afile").write_text("x")
+    assert main(["report", *argv]) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert captured.out == "" and len(lines) == 1 and key in lines[0]
