@@ -180,7 +180,7 @@ class Report:
 def _render(section: Section, number: int, ctx: Context, figures: dict[str, bytes]
             ) -> tuple[str, dict[str, Any]]:
     """A section as HTML, and its record for the sidecar."""
-    from pendolo.cli._common import to_jsonable
+    from pendolo.io import to_jsonable
 
     out, tables, plots = [], {}, []
     for part in section.parts:
@@ -270,7 +270,7 @@ def build_report(params: RigParams | None = None, *, params_file: str | None = N
         toc.append(f'<li><a href="#{section.key}">{html.escape(section.title)}</a></li>')
         if progress is not None:
             progress(i, len(funcs), section.title, time.perf_counter() - t0)
-    from pendolo.cli._common import to_jsonable
+    from pendolo.io import to_jsonable
 
     data = {"format": "pendolo-report/1", "pendolo_version": __version__,
             "params_source": ctx.source, "thesis_columns": ctx.thesis,
@@ -302,7 +302,7 @@ def write_report(report: Report, path: str | Path, *,
     dict
         ``html``, ``json`` (paths) and ``figures`` (the PNG paths written).
     """
-    from pendolo.cli._common import write_atomic
+    from pendolo.io import write_atomic
 
     path = Path(path)
     if path.suffix.lower() not in (".html", ".htm"):

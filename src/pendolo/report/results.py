@@ -30,7 +30,7 @@ def model(ctx: Context) -> dict[str, Any]:
     """The document of ``pendolo model --rig --json``, as JSON types."""
     def compute() -> dict[str, Any]:
         from pendolo.analysis.summary import model_summary
-        from pendolo.cli._common import to_jsonable
+        from pendolo.io import to_jsonable
 
         doc: dict[str, Any] = to_jsonable(model_summary(ctx.params, rig=True))
         return doc
@@ -55,7 +55,7 @@ def closed_loop(ctx: Context, gains: str) -> Trajectory:
 
 def closed_loop_doc(traj: Trajectory) -> dict[str, Any]:
     """The fields of ``pendolo simulate --json`` the report prints."""
-    from pendolo.cli._common import to_jsonable
+    from pendolo.io import to_jsonable
 
     doc: dict[str, Any] = to_jsonable({
         "metrics": traj.metrics().as_dict(),

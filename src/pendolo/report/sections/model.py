@@ -82,7 +82,7 @@ _THESIS_VERDICT = {
 
 def _equilibria_rows(ctx: Context) -> list[list[Any]]:
     from pendolo.analysis.equilibria import equilibria
-    from pendolo.cli._common import to_jsonable
+    from pendolo.io import to_jsonable
 
     eta0 = ctx.params.cartpole.eta
     etas = sorted({0.0, FRICTION_ETA, eta0})
