@@ -67,3 +67,15 @@ def test_plot_shows_what_it_says():
         assert len(axes[2].get_lines()[0].get_xdata()) == run.t.size
     finally:
         plt.close(fig)
+
+
+def test_tuned_gains_keep_the_promise(capsys):
+    # issue 5 "Done when": phi_settle_s <= 1.0, x_settle_s <= 10, no limit switch or fall
+    assert main(["simulate", "--gains", "tuned", "--scenario", "tap", "--duration", "11",
+                 "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    m = doc["metrics"]
+    assert m["phi_settle_s"] is not None and m["phi_settle_s"] <= 1.0
+    assert m["x_settle_s"] is not None and m["x_settle_s"] <= 10.0
+    assert not [e for e in doc["events"] if e["kind"] in ("limit_switch", "fall", "end_stop")]
+    assert doc["final_mode"] == "RUN"

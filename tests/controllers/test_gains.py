@@ -39,10 +39,11 @@ def test_presets_are_the_thesis_numbers() -> None:
 
 def test_load_gains_by_name_and_unknown_name() -> None:
     assert load_gains("theory") is GAIN_PRESETS["theory"]
-    with pytest.raises(InputError, match=r"gains must be a preset \(theory, practical, tuned\) or a "
-                                         r"TOML file, got 'nonsense'"):
+    with pytest.raises(InputError, match=r"gains must be a preset \(theory, practical, tuned\) "
+                                         r"or a TOML file, got 'nonsense'"):
         load_gains("nonsense")
-    with pytest.raises(InputError, match="gain preset must be one of theory, practical, tuned, got"):
+    with pytest.raises(InputError,
+                       match="gain preset must be one of theory, practical, tuned, got"):
         gain_preset("best")
 
 

@@ -137,8 +137,8 @@ GAIN_PRESETS: dict[str, GainSet] = {
                          kp_x=-0.003, ki_x=0.0, kd_x=-0.00004),
     # `pendolo tune` on the thesis preset (pendolo.design.tuning, docs/tuning.md), rounded
     # to 4 digits; tests/design/test_tuning.py re-verifies it on the nominal and +-20 % rigs
-    "tuned": GainSet(kp_phi=0.02432, ki_phi=0.0, kd_phi=0.003065,
-                     kp_x=-0.001663, ki_x=0.0, kd_x=-0.001236),
+    "tuned": GainSet(kp_phi=0.03874, ki_phi=0.0, kd_phi=0.004388,
+                     kp_x=-0.0008329, ki_x=0.0, kd_x=-0.0008590),
 }
 """The thesis' gain sets by name (module docstring)."""
 

@@ -1,0 +1,180 @@
+"""``pendolo loops``: the cascade's loop functions, Nyquist verdicts and margins (ch. 14-15)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any
+
+from pendolo.cli._common import add_json, load, print_json, write_atomic
+from pendolo.errors import InputError
+
+NAME = "loops"
+HELP = "loop functions of the double PID loop: Nyquist counts, verdicts, margins, poles"
+ORDER = 50
+
+SCALINGS = ("continuous", "per-sample", "berk")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--gains", default="theory", metavar="theory|practical|FILE",
+                        help="gain preset or TOML gain file (default: theory)")
+    parser.add_argument("--scaling", choices=SCALINGS, default=None,
+                        help="override the gain set's reading of Ki and Kd (docs/tuning.md)")
+    parser.add_argument("--discrete", action="store_true",
+                        help="loops in z: the ZOH plant and the firmware's difference "
+                             "equations at T_s")
+    parser.add_argument("--ts", type=float, default=None, metavar="S",
+                        help="sample period [s] (default: the parameters' T_s, 0.005); "
+                             "also what per-sample and berk gains are read with")
+    add_json(parser)
+    parser.add_argument("--plot", metavar="F.png",
+                        help="draw the Nyquist curves: P alone, the inner loop, the outer")
+
+
+def _check(args: argparse.Namespace) -> None:
+    if args.ts is not None and not (math.isfinite(args.ts) and 0.0 < args.ts <= 1.0):
+        raise InputError(f"--ts must be > 0 s and <= 1 s, got {args.ts!r}")
+    if args.plot is not None:
+        path = Path(args.plot)
+        if path.suffix.lower() != ".png":
+            raise InputError(f"--plot must name a .png file, got {args.plot!r}")
+        if not path.parent.exists():
+            raise InputError(f"--plot: directory {str(path.parent)!r} does not exist")
+
+
+def _gains(args: argparse.Namespace) -> Any:
+    from dataclasses import replace
+
+    from pendolo.controllers.gains import load_gains
+
+    gains = load_gains(args.gains)
+    return replace(gains, scaling=args.scaling) if args.scaling else gains
+
+
+def _num(v: float) -> str:
+    return f"{v:.4g}"
+
+
+def _tidy(z: complex, scale: float) -> complex:
+    """Round-off below 1e-9 of ``scale`` set to 0, for printing."""
+    re = 0.0 if abs(z.real) < 1e-9 * scale else z.real
+    im = 0.0 if abs(z.imag) < 1e-9 * scale else z.imag
+    return complex(re, im)
+
+
+def _factors(roots: Any, var: str) -> str:
+    """The roots as real factors: ``s^2 (s - 5.496)(s^2 + ...)``."""
+    scale = max([1.0, *(abs(complex(r)) for r in roots)])
+    parts: list[str] = []
+    for r in sorted((_tidy(complex(r), scale) for r in roots),
+                    key=lambda z: (-z.real, -z.imag)):
+        if r.imag < 0:
+            continue
+        if r.imag > 0:
+            b, c = -2.0 * r.real, abs(r) ** 2
+            parts.append(f"({var}^2 {'+' if b >= 0 else '-'} {_num(abs(b))} {var} + {_num(c)})")
+        elif r.real == 0:
+            parts.append(var)
+        else:
+            parts.append(f"({var} {'-' if r.real > 0 else '+'} {_num(abs(r.real))})")
+    merged: list[str] = []
+    counts: list[int] = []
+    for p in parts:
+        if merged and merged[-1] == p:
+            counts[-1] += 1
+        else:
+            merged.append(p)
+            counts.append(1)
+    text = [p if n == 1 else f"{p}^{n}" for p, n in zip(merged, counts, strict=True)]
+    return " ".join(t for t in text if t == var or t.startswith(f"{var}^")) + "".join(
+        t for t in text if not (t == var or t.startswith(f"{var}^"))) or "1"
+
+
+def _tf_text(fn: Any, var: str) -> str:
+    return f"{fn.gain:.5g} {_factors(fn.zeros, var)} / [{_factors(fn.poles, var)}]"
+
+
+def _poles_text(poles: Any) -> str:
+    scale = max([1.0, *(abs(complex(p)) for p in poles)])
+    out = []
+    for p in (_tidy(complex(p), scale) for p in poles):
+        if p.imag < 0:
+            continue
+        out.append(f"{p.real:.4g} +- {p.imag:.4g}j" if p.imag > 0 else f"{p.real:.4g}")
+    return ", ".join(out)
+
+
+def _margin_text(rep: Any) -> str:
+    gm, pm = rep.gain_margin_db, rep.phase_margin_deg
+    gm_t = "none" if gm is None else f"{gm:.2f} dB at {rep.phase_crossover:.4g} rad/s"
+    pm_t = "none" if pm is None else f"{pm:.2f} deg at {rep.gain_crossover:.4g} rad/s"
+    return f"gain margin {gm_t}; phase margin {pm_t}"
+
+
+def format_text(loops: Any, reports: dict[str, Any]) -> str:
+    """The loops and their verdicts as the text the command prints."""
+    var = "z" if loops.discrete else "s"
+    g, a, b = loops.gains, loops.inner_law, loops.outer_law
+    where = (f"discrete, T_s = {1e3 * loops.T_s:g} ms" if loops.discrete
+             else f"continuous (gains read at T_s = {1e3 * loops.T_s:g} ms)")
+    out = [f"Loops of the double PID loop, scaling {g.scaling}, {where}",
+           f"  PID_Phi (continuous-equivalent): Kp {_num(a.kp)}, Ki {_num(a.ki)} 1/s, "
+           f"Kd {_num(a.kd)} s",
+           f"  PID_X   (continuous-equivalent): Kp {_num(b.kp)}, Ki {_num(b.ki)} 1/s, "
+           f"Kd {_num(b.kd)} s",
+           f"  L_Phi = {_tf_text(loops.plant_phi, var)}   (duty -> rod ticks)",
+           f"  L_X   = {_tf_text(loops.x_from_phi_setpoint, var)}   (rod setpoint -> cart"
+           " ticks, inner loop closed)", ""]
+    for rep in reports.values():
+        mark = "" if rep.criterion_agrees else "  (CHECK: criterion and poles disagree)"
+        out += [f"{rep.label}", f"  {rep.verdict}{mark}",
+                f"  closed-loop poles: {_poles_text(rep.closed_loop_poles)}",
+                f"  {_margin_text(rep)}"]
+    state = "stable" if loops.cascade_stable else "unstable"
+    out += ["", f"Whole cascade ({state}): closed-loop poles {_poles_text(loops.cascade_poles)}",
+            f"Inner loop closed, PID_X open: all modes {_poles_text(loops.inner_all_poles)}"]
+    return "\n".join(out)
+
+
+def document(loops: Any, reports: dict[str, Any]) -> dict[str, Any]:
+    """The JSON document: reading, verdicts, the cascade's poles."""
+    doc: dict[str, Any] = {
+        "gains": loops.gains.to_dict(), "scaling": loops.gains.scaling,
+        "discrete": loops.discrete, "T_s": loops.T_s,
+        "inner_law": loops.inner_law.as_dict(), "outer_law": loops.outer_law.as_dict(),
+        "L_Phi": loops.plant_phi.describe(), "L_X": loops.x_from_phi_setpoint.describe(),
+    }
+    for key, rep in reports.items():
+        doc[key] = rep.as_dict()
+    doc["cascade"] = {"closed_loop_poles": list(loops.cascade_poles),
+                      "stable": loops.cascade_stable}
+    doc["inner_all_poles"] = list(loops.inner_all_poles)
+    return doc
+
+
+def run(args: argparse.Namespace) -> int:
+    params = load(args)
+    _check(args)
+    gains = _gains(args)
+    from pendolo.design.loops import cascade_loops
+    from pendolo.design.nyquist import loop_reports
+
+    loops = cascade_loops(params, gains, discrete=args.discrete, T_s=args.ts)
+    reports = loop_reports(loops)
+    if args.plot:
+        from pendolo.viz.nyquist import plot_loops
+        from pendolo.viz.plots import figure_png
+
+        kind = "discrete" if loops.discrete else "continuous"
+        fig, _ = plot_loops(reports, suptitle=f"Nyquist, gains {args.gains}, scaling "
+                                              f"{gains.scaling}, {kind}")
+        write_atomic(args.plot, figure_png(fig))
+    if args.json:
+        print_json(document(loops, reports))
+        return 0
+    print(format_text(loops, reports))
+    if args.plot:
+        print(f"wrote {args.plot}")
+    return 0

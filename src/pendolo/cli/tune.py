@@ -1,0 +1,69 @@
+"""``pendolo tune``: find cascade gains that keep the thesis' promise on the uncertain rig."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from pendolo.cli._common import add_json, load, print_json, write_atomic
+from pendolo.errors import InputError
+
+NAME = "tune"
+HELP = "autotune the double loop on the nonlinear, quantised rig (+-20 %% R_a, b, V_max)"
+ORDER = 55
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("-o", "--output", metavar="gains.toml",
+                        help="write the gains as a TOML gain file (for --gains FILE)")
+    parser.add_argument("--max-evals", type=int, default=40, metavar="N",
+                        help="Nelder-Mead evaluations after the LQR seeds (default 40)")
+    add_json(parser)
+
+
+def run(args: argparse.Namespace) -> int:
+    params = load(args)
+    if not 0 <= args.max_evals <= 10_000:
+        raise InputError(f"--max-evals must be between 0 and 10000, got {args.max_evals}")
+    from pendolo.controllers.gains import to_toml
+    from pendolo.design.tuning import PROMISE, tune
+
+    result = tune(params, max_evals=args.max_evals, progress=None if not args.json else False)
+    best = result.best
+    if args.output:
+        title = (f"pendolo tune: cost {best.cost:.4f}, "
+                 f"{'meets' if best.meets else 'does NOT meet'} the promise on every rig")
+        write_atomic(args.output, to_toml(best.gains, title=title))
+    if args.json:
+        doc = result.as_dict()
+        doc["margins"] = _margins(params, best.gains)
+        print_json(doc)
+        return 0
+    g = best.gains
+    verdict = "keep" if best.meets else "do NOT keep"
+    print(f"Tuned in {result.evaluations} evaluations (7 rigs each); the gains {verdict} the "
+          f"promise (phi in {PROMISE['phi_settle_s']:g} s, x in {PROMISE['x_settle_s']:g} s, "
+          f"no limit switch) on every rig")
+    print(f"  PID_Phi  kp {g.kp_phi:.4g}  ki {g.ki_phi:.4g}  kd {g.kd_phi:.4g}")
+    print(f"  PID_X    kp {g.kp_x:.4g}  ki {g.ki_x:.4g}  kd {g.kd_x:.4g}   "
+          f"(scaling {g.scaling})")
+    print(f"  {'rig':<12} {'phi settles':>12} {'x settles':>10} {'RMS duty':>9}  events")
+    for c in best.cases:
+        phi = "never" if c.phi_settle_s is None else f"{c.phi_settle_s:.3f} s"
+        x = "never" if c.x_settle_s is None else f"{c.x_settle_s:.3f} s"
+        print(f"  {c.case:<12} {phi:>12} {x:>10} {c.rms_duty:>9.3f}  {', '.join(c.events)}")
+    print("  margins, discrete loops at T_s (pendolo loops --discrete for the Nyquist plots):")
+    for loop, m in _margins(params, best.gains).items():
+        gm, pm = m["gain_margin_db"], m["phase_margin_deg"]
+        gm_text = "none" if gm is None else f"{gm:.1f} dB"
+        pm_text = "none" if pm is None else f"{pm:.1f} deg"
+        print(f"    {loop:<5} gain margin {gm_text:>9}, phase margin {pm_text:>9};  {m['verdict']}")
+    if args.output:
+        print(f"wrote {args.output}")
+    return 0
+
+
+def _margins(params: Any, gains: Any) -> dict[str, dict[str, Any]]:
+    from pendolo.design.tuning import margins
+
+    return margins(params, gains)
