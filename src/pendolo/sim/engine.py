@@ -160,10 +160,10 @@ def simulate(params: RigParams | None = None, *, gains: Any = "theory",
     held, started = True, False
     release_t = math.inf
     pulse_end = -math.inf
-    mode, duty, applied = ctrl.mode if hasattr(ctrl, "mode") else RUN, 0.0, 0.0
+    ctrl.reset()
+    mode, duty, applied = getattr(ctrl, "mode", RUN), 0.0, 0.0
     saturated = False
     switches = (False, False)
-    ctrl.reset()
     k = 0
     while True:
         t = k * T
