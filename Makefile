@@ -15,10 +15,7 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	mkdir -p out
-	$(BIN)/pendolo model --rig
-	$(BIN)/pendolo openloop --plot out/openloop.png
-	$(BIN)/pendolo simulate --gains theory --scenario tap --plot out/closed_loop_theory.png
-	$(BIN)/pendolo simulate --gains practical --scenario tap --plot out/closed_loop_practical.png
+	$(BIN)/pendolo report -o out/report.html --figures out/figures
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

@@ -172,3 +172,73 @@ def test_bad_output_is_one_line_exit_2(argv, key, tmp_path, capsys, monkeypatch)
     captured = capsys.readouterr()
     lines = captured.err.strip().splitlines()
     assert captured.out == "" and len(lines) == 1 and key in lines[0]
+
+
+@pytest.mark.parametrize("discrete", [False, True])
+def test_nyquist_numbers_are_those_of_pendolo_loops(thesis, discrete):
+    _, _, sidecar = thesis
+    nyq = section(sidecar, "nyquist")
+    extra = ["--discrete"] if discrete else []
+    doc = run_json(["loops", "--gains", "theory", *extra, "--json"])
+    assert nyq["data"]["loops"]["theory"]["discrete" if discrete else "continuous"] == doc
+    table = nyq["tables"]["nyquist_theory"]
+    z = "z: " if discrete else ""
+    for row in table["rows"][:3]:
+        cells = dict(zip(table["columns"], row, strict=True))
+        key = {"P alone": "inner_p_only", "inner": "inner", "outer": "outer"}[
+            row[0].split(":")[0]]
+        rep = doc[key]
+        assert cells[f"{z}N"] == rep["encirclements"]
+        assert cells[f"{z}P"] == rep["open_loop_rhp_poles"]
+        assert cells[f"{z}Z"] == rep["predicted_closed_loop_rhp_poles"]
+        assert cells[f"{z}verdict"] == ("stable" if rep["stable"] else "unstable")
+        assert cells[f"{z}GM [dB]"] == rep["gain_margin_db"]
+        assert cells[f"{z}PM [deg]"] == rep["phase_margin_deg"]
+    cascade = dict(zip(table["columns"], table["rows"][3], strict=True))
+    assert cascade[f"{z}verdict"] == ("stable" if doc["cascade"]["stable"] else "unstable")
+    assert section(sidecar, "plant")["data"]["L_X"] == run_json(
+        ["loops", "--gains", "theory", "--json"])["L_X"]
+
+
+def test_tuned_margins_are_those_of_tuning_margins(thesis):
+    from pendolo.controllers.gains import gain_preset
+    from pendolo.design.tuning import margins
+    from pendolo.io import to_jsonable
+    from pendolo.params import preset
+
+    _, _, sidecar = thesis
+    tuning = section(sidecar, "tuning")
+    assert tuning["data"]["margins"] == to_jsonable(margins(preset(), gain_preset("tuned")))
+
+
+def test_a_users_rig_gets_the_loops_without_thesis_columns(my_rig):
+    _, html, sidecar, path = my_rig
+    nyq = section(sidecar, "nyquist")
+    assert set(nyq["tables"]) == {"nyquist_theory", "nyquist_practical", "nyquist_tuned"}
+    assert nyq["data"]["loops"]["theory"]["discrete"] == run_json(
+        ["loops", "--params", str(path), "--gains", "theory", "--discrete", "--json"])
+    l_x = section(sidecar, "plant")["tables"]["l_x"]
+    assert l_x["columns"] == ["quantity", "pendolo"]
+    assert {f["name"] for f in nyq["figures"]} >= {"nyquist_theory_inner", "nyquist_theory_outer"}
+    assert f"pendolo loops --params {path} --gains theory --json --plot nyquist_theory.png" \
+        in sidecar["commands"]
+    assert "No reading of the firmware" not in html       # the thesis' conclusion only
+    assert section(sidecar, "investigation")["data"]["investigation"]["findings"]
+
+
+def test_the_terminal_gets_a_summary(tmp_path, capsys, monkeypatch):
+    from pendolo.report.sections import closed_loop_section, nyquist_section, rig_section
+
+    monkeypatch.setattr(report_sections, "SECTIONS",
+                        [rig_section, nyquist_section, closed_loop_section, commands_section])
+    out = tmp_path / "r.html"
+    assert main(["report", "--quick", "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert text.rstrip().endswith(f"Report: {out}")
+    for head in ("Transfer functions, pendolo against the thesis",
+                 "Loop verdicts, Nyquist (continuous | z at T_s = 5 ms)",
+                 "Closed loop after the 1 N s tap, 2 s"):
+        assert head in text
+    rows = {line.split()[0]: line.split() for line in text.splitlines()
+            if line.startswith(("  theory", "  practical", "  tuned")) and "|" not in line}
+    assert rows["tuned"][1] != "never" and rows["theory"][1:3] == ["never", "never"]

@@ -1,6 +1,7 @@
 """The report builder: sections, embedded figures, no external URLs, thesis columns, helpers."""
 
 import base64
+import html
 import io
 import math
 import re
@@ -30,7 +31,14 @@ from pendolo.report import (
 from pendolo.report import results as report_results
 from pendolo.report.fall import MODELS, fall_time, fall_times, plot_fall_times
 from pendolo.report.html import fmt, fmt_pct, fmt_poly, fmt_roots, render_table
-from pendolo.report.sections import closed_loop_section, commands_section, errata_section
+from pendolo.report.sections import (
+    PENDING,
+    closed_loop_section,
+    commands_section,
+    errata_section,
+    nyquist_section,
+)
+from pendolo.report.summary import summary_text
 
 IMG = re.compile(r'<img src="data:image/png;base64,([A-Za-z0-9+/=]+)"')
 
@@ -54,7 +62,9 @@ def test_every_section_is_there_in_order(built):
     for title in ("The rig and its parameters", "Equilibria and their stability",
                   "Linearisation and transfer functions", "The motor and the complete rig",
                   "The open-loop response to a tap", "The closed loop after a tap",
+                  "Loop functions and the Nyquist criterion",
                   "The closed loop, frame by frame", "The mass distribution and the fall",
+                  "What the printed gains mean: the investigation", "The autotuned gains",
                   "Errata", "Reproducing this report"):
         assert title in report.titles
     assert [c[0] for c in calls] == list(range(1, len(SECTIONS) + 1))   # one per section
@@ -66,7 +76,8 @@ def test_figures_are_embedded_decodable_pngs(built):
     names = [f["name"] for s in report.data["sections"] for f in s["figures"]]
     assert len(embedded) == len(names) == len(report.figures) >= 6
     assert {"openloop", "filmstrip", "mass_distribution", "closed_loop_theory",
-            "closed_loop_practical"} <= set(names)
+            "closed_loop_practical", "closed_loop_tuned", "nyquist_theory_inner_p_only",
+            "nyquist_theory_inner", "nyquist_theory_outer", "nyquist_tuned_outer"} <= set(names)
     for png, name in zip(embedded, names, strict=True):
         assert png == report.figures[name]
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5_000
@@ -221,3 +232,117 @@ def test_fall_time_plot_shows_both_models():
         assert "1 to 30 degrees" in ax.get_title()
     finally:
         plt.close(fig)
+
+
+def _section(report, key):
+    return next(s for s in report.data["sections"] if s["key"] == key)
+
+
+def test_nothing_is_pending_and_every_new_command_is_listed(built):
+    report, _, _ = built
+    assert PENDING == () and "Not yet in this report" not in report.html
+    commands = report.data["commands"]
+    for cmd in ("pendolo loops --gains theory --json --plot nyquist_theory.png",
+                "pendolo loops --gains theory --discrete --json",
+                "pendolo gains --investigate --json", "pendolo tune --json"):
+        assert cmd in commands
+    assert _section(report, "reproduce")["data"]["commands"][:len(commands)] == commands
+
+
+def test_l_x_printed_against_computed(built):
+    # SPEC §5, thesis ch. 15:
+    # L_X = 4.9062e5 (s -+ 5.425)(s + 10.36) / (s^2 (s + 10.59)(s^2 + 12.08 s + 4460))
+    report, _, _ = built
+    table = _section(report, "plant")["tables"]["l_x"]
+    assert table["columns"] == ["quantity", "thesis", "pendolo", "rel. error"]
+    rows = {r[0]: r for r in table["rows"]}
+    assert rows["L_X gain (zeros-poles-gain form)"][1] == 4.9062e5
+    assert rows["L_X gain (zeros-poles-gain form)"][3] == pytest.approx(0.0233, abs=1e-3)
+    assert rows["L_X poles at s = 0 (count)"][2] == 2
+    assert [r[1] for r in table["rows"] if r[0].startswith("L_X zero")] == [5.425, -5.425, -10.36]
+    for _, printed, ours, err in table["rows"]:
+        if err is not None:
+            assert err == pytest.approx((ours - printed) / abs(printed))
+            assert abs(err) < 0.025                     # the thesis' V_max ~ 23.5 V: ~2 %
+
+
+def test_nyquist_tables_state_n_p_z_for_every_gain_set(built):
+    report, _, _ = built
+    nyq = _section(report, "nyquist")
+    assert set(nyq["tables"]) == {"nyquist_theory", "nyquist_practical", "nyquist_tuned"}
+    theory = nyq["tables"]["nyquist_theory"]
+    cols = theory["columns"]
+    assert cols[:7] == ["loop", "N", "P", "Z", "verdict", "GM [dB]", "PM [deg]"]
+    assert cols[7:] == ["z: " + c for c in cols[1:7]]
+    by = {r[0].split(":")[0]: dict(zip(cols, r, strict=True)) for r in theory["rows"]}
+    # docs/tuning.md, ch. 15 reproduced: P alone +0, 1, 1; PI +1, 1, 0; outer -2, 0, 2
+    assert [by["P alone"][k] for k in ("N", "P", "Z", "verdict")] == [0, 1, 1, "unstable"]
+    assert [by["inner"][k] for k in ("N", "P", "Z", "verdict")] == [1, 1, 0, "stable"]
+    assert [by["outer"][k] for k in ("N", "P", "Z", "z: N")] == [-2, 0, 2, -2]
+    assert by["whole cascade"]["verdict"] == "unstable"
+    tuned = {r[0].split(":")[0]: r for r in nyq["tables"]["nyquist_tuned"]["rows"]}
+    assert tuned["inner"][4] == "unstable" and tuned["outer"][4] == "stable"
+    assert tuned["whole cascade"][4] == "stable" and tuned["whole cascade"][10] == "stable"
+    assert "unstable by design" in report.html
+
+
+def test_nyquist_figures_through_what_was_drawn():
+    ctx = Context(preset(), ReportOptions.quick())
+    section = nyquist_section(ctx)
+    try:
+        plots = {p.name: p for p in section.plots}
+        assert list(plots) == ["nyquist_theory_inner_p_only", "nyquist_theory_inner",
+                               "nyquist_theory_outer", "nyquist_tuned_outer"]
+        expect = {"nyquist_theory_inner_p_only": "N = +0, P = 1, Z = P - N = 1: unstable",
+                  "nyquist_theory_inner": "N = +1, P = 1, Z = P - N = 0: stable",
+                  "nyquist_theory_outer": "N = -2, P = 0, Z = P - N = 2: unstable",
+                  "nyquist_tuned_outer": "N = +1, P = 1, Z = P - N = 0: stable"}
+        for name, plot in plots.items():
+            full, zoom = plot.fig.axes[:2]
+            assert expect[name] in full.get_title() and expect[name] in plot.caption
+            assert full.get_xlabel() == "Re L(jω)" and full.get_ylabel() == "Im L(jω)"
+            assert sum(len(line.get_xdata()) for line in full.get_lines()) > 100
+            half = 12.0 if name == "nyquist_theory_outer" else 2.0   # its loops ~10 wide
+            assert zoom.get_xlim() == pytest.approx((-1.0 - half, -1.0 + half))
+            assert zoom.get_ylim() == pytest.approx((-half, half))
+            assert any(h.get_label() == "-1" for h in full.get_legend_handles_labels()[0])
+    finally:
+        for plot in section.plots:
+            plt.close(plot.fig)
+
+
+def test_investigation_and_tuning_sections(built):
+    report, _, _ = built
+    inv = _section(report, "investigation")
+    sims = inv["tables"]["simulations"]["rows"]
+    assert len(sims) == 2 * 3                     # quick: theory, practical x 3 scalings, 5 ms
+    assert {r[2] for r in sims} == {5.0}
+    assert inv["data"]["investigation"]["findings"]
+    for finding in inv["data"]["investigation"]["findings"]:
+        assert html.escape(finding) in report.html
+    assert "No reading of the firmware makes either printed gain set" in report.html
+    tuning = _section(report, "tuning")
+    rigs = tuning["tables"]["rigs"]["rows"]
+    assert rigs[0][0] == "nominal" and len(rigs) == 7
+    assert all(r[-1] == "yes" for r in rigs)
+    assert tuning["data"]["evaluation"]["meets"] is True
+    assert set(tuning["data"]["margins"]) == {"inner", "outer"}
+    assert "pendolo tune --json" in tuning["commands"]
+
+
+def test_the_summary_says_what_matters(built):
+    report, written, _ = built
+    text = summary_text(report.data, written["html"])
+    lines = text.splitlines()
+    assert lines[-1] == f"Report: {written['html']}"
+    assert any(line.split()[:3] == ["L_Phi", "gain", "27718"] and "+2.07 %" in line
+               for line in lines)
+    assert any(line.split()[:2] == ["L_X", "gain"] and "+2.33 %" in line for line in lines)
+    verdicts = {line.split()[0]: line for line in lines
+                if line.startswith(("  theory", "  practical", "  tuned")) and "|" in line}
+    assert verdicts["tuned"].split()[1:4] == ["unstable", "|", "unstable"]
+    assert verdicts["tuned"].split()[-3:] == ["stable", "|", "stable"]
+    settle = [line.split() for line in lines if line.startswith("  theory") and "|" not in line]
+    assert settle[0][1:3] == ["never", "never"] and "FAULT" in settle[0]
+    only = summary_text({"sections": [], "thesis_columns": False}, "r.html")
+    assert only == "Report: r.html"

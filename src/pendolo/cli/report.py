@@ -50,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
     params = load(args)
     path = _output(args)
     from pendolo.report import ReportOptions, build_report, write_report
+    from pendolo.report.summary import summary_text
 
     show = sys.stderr.isatty() and not args.json
     options = ReportOptions.quick() if args.quick else ReportOptions()
@@ -66,4 +67,6 @@ def run(args: argparse.Namespace) -> int:
     print(f"wrote {written['json']}")
     if written["figures"]:
         print(f"wrote {len(written['figures'])} figures into {args.figures}")
+    print()
+    print(summary_text(report.data, written["html"]))
     return 0

@@ -59,6 +59,9 @@ class ReportOptions:
         Rod lengths in the mass-distribution sweep, 0.1 to 1.5 m.
     dpi : int
         Resolution of the embedded figures.
+    investigation_sample_times : tuple of float
+        Sample periods [s] of the gain investigation (``pendolo gains --investigate``
+        tries 1, 2, 5 and 10 ms).
     """
 
     openloop_s: float = 60.0
@@ -67,11 +70,13 @@ class ReportOptions:
     filmstrip_frames: int = 6
     fall_lengths: int = 57
     dpi: int = 100
+    investigation_sample_times: tuple[float, ...] = (0.001, 0.002, 0.005, 0.010)
 
     @classmethod
     def quick(cls) -> ReportOptions:
         """Short runs and coarse sweeps: a draft in a few seconds."""
-        return cls(openloop_s=8.0, closedloop_s=2.0, filmstrip_s=1.0, fall_lengths=8, dpi=60)
+        return cls(openloop_s=8.0, closedloop_s=2.0, filmstrip_s=1.0, fall_lengths=8, dpi=60,
+                   investigation_sample_times=(0.005,))
 
 
 @dataclass

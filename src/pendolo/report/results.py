@@ -5,11 +5,29 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from pendolo.design.investigate import Investigation
+    from pendolo.design.loops import CascadeLoops
+    from pendolo.design.nyquist import NyquistResult
+    from pendolo.design.tuning import Evaluation
     from pendolo.experiments import OpenLoopResult
     from pendolo.report.builder import Context
     from pendolo.sim.trajectory import Trajectory
 
-__all__ = ["closed_loop", "closed_loop_doc", "gain_sets", "model", "open_loop"]
+__all__ = [
+    "TUNED",
+    "closed_loop",
+    "closed_loop_doc",
+    "gain_sets",
+    "investigation",
+    "loops",
+    "loops_doc",
+    "model",
+    "open_loop",
+    "tuned_evaluation",
+]
+
+TUNED = "tuned"
+"""The gain preset ``pendolo tune`` found for the thesis preset (docs/tuning.md)."""
 
 CLOSED_LOOP_SCENARIO = "tap"
 """The thesis' disturbance for every closed-loop run: 1 N s at the cart (ch. 12, 15)."""
@@ -76,4 +94,62 @@ def open_loop(ctx: Context) -> OpenLoopResult:
         return open_loop_tap(ctx.params, duration=ctx.options.openloop_s, label=label)
 
     result: OpenLoopResult = ctx.cached("open_loop", compute)
+    return result
+
+
+Loops = tuple["CascadeLoops", dict[str, "NyquistResult"]]
+
+
+def loops(ctx: Context, gains: str, *, discrete: bool = False) -> Loops:
+    """The cascade's loops of a gain preset and their Nyquist analyses, shared.
+
+    The same as ``pendolo loops --gains NAME [--discrete]``: the preset's own reading
+    (``scaling``) at the parameters' ``T_s``.
+    """
+    def compute() -> Loops:
+        from pendolo.controllers.gains import load_gains
+        from pendolo.design.loops import cascade_loops
+        from pendolo.design.nyquist import loop_reports
+
+        cascade = cascade_loops(ctx.params, load_gains(gains), discrete=discrete)
+        return cascade, loop_reports(cascade)
+
+    result: Loops = ctx.cached(f"loops:{gains}:{'z' if discrete else 's'}", compute)
+    return result
+
+
+def loops_doc(ctx: Context, gains: str, *, discrete: bool = False) -> dict[str, Any]:
+    """The document of ``pendolo loops --gains NAME [--discrete] --json``."""
+    from pendolo.cli.loops import document
+    from pendolo.io import to_jsonable
+
+    doc: dict[str, Any] = to_jsonable(document(*loops(ctx, gains, discrete=discrete)))
+    return doc
+
+
+def investigation(ctx: Context) -> Investigation:
+    """The investigation of the gain readings (SPEC §6), shared.
+
+    At the sample periods of ``ctx.options`` (all four of ``pendolo gains --investigate``
+    in a full report, fewer in a quick one).
+    """
+    def compute() -> Investigation:
+        from pendolo.design.investigate import investigate
+
+        return investigate(ctx.params, sample_times=ctx.options.investigation_sample_times,
+                           progress=False)
+
+    result: Investigation = ctx.cached("investigation", compute)
+    return result
+
+
+def tuned_evaluation(ctx: Context) -> Evaluation:
+    """The ``tuned`` gains on the nominal and the +-20 % rigs (``tuning.evaluate``)."""
+    def compute() -> Evaluation:
+        from pendolo.controllers.gains import load_gains
+        from pendolo.design.tuning import evaluate
+
+        return evaluate(load_gains(TUNED), ctx.params)
+
+    result: Evaluation = ctx.cached("tuned_evaluation", compute)
     return result

@@ -10,6 +10,7 @@ from pendolo.report.builder import SectionFunction
 from pendolo.report.sections.closing import commands_section, errata_section
 from pendolo.report.sections.mass import mass_section
 from pendolo.report.sections.model import equations_section, equilibria_section, linear_section
+from pendolo.report.sections.nyquist import nyquist_section
 from pendolo.report.sections.plant import rig_section
 from pendolo.report.sections.responses import (
     closed_loop_section,
@@ -17,6 +18,7 @@ from pendolo.report.sections.responses import (
     open_loop_section,
 )
 from pendolo.report.sections.rig import parameters_section
+from pendolo.report.sections.tuning import investigation_section, tuning_section
 
 __all__ = [
     "PENDING",
@@ -27,11 +29,14 @@ __all__ = [
     "equilibria_section",
     "errata_section",
     "filmstrip_section",
+    "investigation_section",
     "linear_section",
     "mass_section",
+    "nyquist_section",
     "open_loop_section",
     "parameters_section",
     "rig_section",
+    "tuning_section",
 ]
 
 SECTIONS: list[SectionFunction] = [
@@ -39,21 +44,18 @@ SECTIONS: list[SectionFunction] = [
     equations_section,       # ch. 6
     equilibria_section,      # ch. 6
     linear_section,          # ch. 6, 12
-    rig_section,             # ch. 7-10, 12-13
+    rig_section,             # ch. 7-10, 12-13, 15: L_Phi and L_X
     open_loop_section,       # ch. 12
-    # the loop functions L_Phi, L_X and Nyquist (ch. 13-15) go here (pendolo.design.loops)
+    nyquist_section,         # ch. 13-15: every gain preset, in s and in z
     closed_loop_section,     # ch. 15, 18; every gain preset
     filmstrip_section,       # ch. 15, 20
-    # tuning and the investigation of the gain readings (SPEC §6) go here
+    investigation_section,   # SPEC §6: the readings of the printed gains
+    tuning_section,          # the autotuner's gains on the seven rigs
     mass_section,            # ch. 15
     errata_section,
     commands_section,        # last: it lists the commands of all the others
 ]
 """The sections of the report, in order."""
 
-PENDING: tuple[str, ...] = (
-    "the loop functions L_Phi and L_X with their Nyquist plots (ch. 13-15)",
-    "the tuning of the two loops",
-    "the investigation of how the printed gains are scaled by the sample period (SPEC §6)",
-)
+PENDING: tuple[str, ...] = ()
 """What the report will add as the modules it needs arrive (named in its header)."""
