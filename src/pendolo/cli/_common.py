@@ -7,10 +7,12 @@ import json
 import sys
 from typing import Any
 
+from pendolo.errors import InputError
 from pendolo.io import to_jsonable, write_atomic
 from pendolo.params import RigParams, fields_of, load_params, preset
 
-__all__ = ["add_json", "load", "params_lines", "print_json", "to_jsonable", "write_atomic"]
+__all__ = ["add_json", "check_png", "load", "params_lines", "print_json", "to_jsonable",
+           "write_atomic"]
 
 
 def add_json(parser: argparse.ArgumentParser | argparse._MutuallyExclusiveGroup) -> None:
@@ -24,6 +26,19 @@ def load(args: argparse.Namespace, *, preset_name: str | None = None) -> RigPara
     if getattr(args, "params", None):
         return load_params(args.params)
     return preset(preset_name or "thesis")
+
+
+def check_png(option: str, value: str | None) -> None:
+    """Reject an output option that is not a ``.png`` in an existing directory, up front."""
+    if value is None:
+        return
+    from pathlib import Path
+
+    path = Path(value)
+    if path.suffix.lower() != ".png":
+        raise InputError(f"{option} must name a .png file, got {value!r}")
+    if not path.parent.exists():
+        raise InputError(f"{option}: output directory {str(path.parent)!r} does not exist")
 
 
 def params_lines(params: RigParams) -> list[str]:

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from pendolo.cli._common import add_json, load, print_json, write_atomic
+from pendolo.cli._common import add_json, check_png, load, print_json, write_atomic
 from pendolo.errors import InputError
 
 NAME = "animate"
@@ -58,13 +58,7 @@ def _check(args: argparse.Namespace) -> None:
         raise InputError(f"--dpi must be >= 10 and <= 600, got {args.dpi!r}")
     if not 1 <= args.frames <= 24:
         raise InputError(f"--frames must be >= 1 and <= 24, got {args.frames!r}")
-    if args.filmstrip is not None:
-        strip = Path(args.filmstrip)
-        if strip.suffix.lower() != ".png":
-            raise InputError(f"--filmstrip must name a .png file, got {args.filmstrip!r}")
-        if not strip.parent.exists():
-            raise InputError(f"--filmstrip: output directory {str(strip.parent)!r} does not "
-                             "exist")
+    check_png("--filmstrip", args.filmstrip)
 
 
 def _filmstrip_png(traj: Any, params: Any, frames: int) -> bytes:

@@ -11,10 +11,9 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from pathlib import Path
 from typing import Any
 
-from pendolo.cli._common import add_json, load, print_json, write_atomic
+from pendolo.cli._common import add_json, check_png, load, print_json, write_atomic
 from pendolo.errors import InputError
 
 NAME = "identify"
@@ -112,13 +111,7 @@ def _check(args: argparse.Namespace) -> None:
             raise InputError("--voltage must not be 0 V, got 0.0")
     if args.method == "rig":
         _finite("--known-b", args.known_b, lo=0.0, hi=1e4, unit="N s/m")
-        if args.plot is not None:
-            path = Path(args.plot)
-            if path.suffix.lower() != ".png":
-                raise InputError(f"--plot must name a .png file, got {args.plot!r}")
-            if not path.parent.exists():
-                raise InputError(f"--plot: output directory {str(path.parent)!r} does not "
-                                 "exist")
+        check_png("--plot", args.plot)
     if args.method == "demo-log":
         _finite("--noise", args.noise, lo=0.0, hi=MAX_NOISE, unit="ticks")
         if args.seed < 0:
@@ -193,21 +186,6 @@ def format_rig(s: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def render_png(fit: Any) -> bytes:
-    """The fit's plot as PNG bytes, drawn with the Agg backend."""
-    import io
-
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(8, 6), layout="constrained")
-    FigureCanvasAgg(fig)
-    fit.plot(fig)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120)
-    return buf.getvalue()
-
-
 def _fit(args: argparse.Namespace, params: Any) -> tuple[dict[str, Any], Any]:
     from pendolo import identify as idf
 
@@ -263,6 +241,8 @@ def run(args: argparse.Namespace) -> int:
     summary, fit = _fit(args, params)
     summary = {**summary, "csv": str(args.csv), "params": label}
     if args.method == "rig" and args.plot is not None:
+        from pendolo.viz.plots import render_png
+
         write_atomic(args.plot, render_png(fit))
         summary["plot"] = str(args.plot)
     if args.json:

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 from typing import Any
 
-from pendolo.cli._common import add_json, load, print_json, write_atomic
+from pendolo.cli._common import add_json, check_png, load, print_json, write_atomic
 from pendolo.errors import InputError
 
 NAME = "loops"
@@ -36,12 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _check(args: argparse.Namespace) -> None:
     if args.ts is not None and not (math.isfinite(args.ts) and 0.0 < args.ts <= 1.0):
         raise InputError(f"--ts must be > 0 s and <= 1 s, got {args.ts!r}")
-    if args.plot is not None:
-        path = Path(args.plot)
-        if path.suffix.lower() != ".png":
-            raise InputError(f"--plot must name a .png file, got {args.plot!r}")
-        if not path.parent.exists():
-            raise InputError(f"--plot: directory {str(path.parent)!r} does not exist")
+    check_png("--plot", args.plot)
 
 
 def _gains(args: argparse.Namespace) -> Any:

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 from typing import Any
 
-from pendolo.cli._common import add_json, load, print_json, write_atomic
+from pendolo.cli._common import add_json, check_png, load, print_json, write_atomic
 from pendolo.errors import InputError
 
 NAME = "openloop"
@@ -43,27 +42,7 @@ def _check(args: argparse.Namespace) -> None:
     if not (math.isfinite(j) and abs(j) <= MAX_IMPULSE):
         raise InputError(f"--impulse must be >= {-MAX_IMPULSE:g} N s and <= "
                          f"{MAX_IMPULSE:g} N s, got {j!r}")
-    if args.plot is not None:
-        path = Path(args.plot)
-        if path.suffix.lower() != ".png":
-            raise InputError(f"--plot must name a .png file, got {args.plot!r}")
-        if not path.parent.exists():
-            raise InputError(f"--plot: output directory {str(path.parent)!r} does not exist")
-
-
-def render_png(result: Any) -> bytes:
-    """The result's plot as PNG bytes, drawn with the Agg backend."""
-    import io
-
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(8, 6), layout="constrained")
-    FigureCanvasAgg(fig)
-    result.plot(fig)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=120)
-    return buf.getvalue()
+    check_png("--plot", args.plot)
 
 
 def format_text(summary: dict[str, Any], x_stop: float) -> str:
@@ -94,6 +73,8 @@ def run(args: argparse.Namespace) -> int:
                            bridge=args.bridge, end_stops=args.end_stops, label=label)
     summary = result.summary()
     if args.plot is not None:
+        from pendolo.viz.plots import render_png
+
         write_atomic(args.plot, render_png(result))
         summary["plot"] = str(args.plot)
     if args.json:

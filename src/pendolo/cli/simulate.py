@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from pendolo.cli._common import add_json, load, print_json, write_atomic
+from pendolo.cli._common import add_json, check_png, load, print_json, write_atomic
 from pendolo.errors import InputError
 
 NAME = "simulate"
@@ -53,6 +53,7 @@ def run(args: argparse.Namespace) -> int:
     params = load(args)
     if args.noise < 0 or args.noise != args.noise:
         raise InputError(f"--noise must be >= 0 ticks, got {args.noise!r}")
+    check_png("--plot", args.plot)
     gains = _gains(args)
     from pendolo.sim import simulate
 

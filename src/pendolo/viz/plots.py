@@ -16,7 +16,7 @@ if TYPE_CHECKING:
 
     from pendolo.sim.trajectory import Trajectory
 
-__all__ = ["EVENT_STYLE", "figure_png", "new_figure", "plot_trajectory"]
+__all__ = ["EVENT_STYLE", "figure_png", "new_figure", "plot_trajectory", "render_png"]
 
 # how each kind of event is marked on a time axis
 EVENT_STYLE = {
@@ -51,6 +51,19 @@ def figure_png(fig: Figure, *, dpi: int = 110) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     plt.close(fig)
+    return buf.getvalue()
+
+
+def render_png(result: Any, *, size: tuple[float, float] = (8.0, 6.0), dpi: int = 120) -> bytes:
+    """PNG bytes of ``result.plot(fig)`` drawn into a fresh Agg figure (no pyplot state)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=size, layout="constrained")
+    FigureCanvasAgg(fig)
+    result.plot(fig)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
     return buf.getvalue()
 
 
