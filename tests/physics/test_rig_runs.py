@@ -42,7 +42,9 @@ def test_cart_never_passes_an_end_stop(impulse, bridge):
     r = open_loop_tap(THESIS, duration=1.0, impulse=impulse, bridge=bridge, sample=0.002)
     x_stop = THESIS.sensors.x_stop
     assert r.max_abs_x_m <= x_stop + 1e-9
-    if abs(impulse) > 3.0 or bridge == "coast":
+    # braked, the cart stops within P / 13.4 N s/m; coasting (b only), a tap above
+    # ~0.13 N s carries it past 0.195 m within the second (1.69 m/s per N s): 0.5 for margin
+    if abs(impulse) > 3.0 or (bridge == "coast" and abs(impulse) > 0.5):
         assert r.end_stop_hit
     hits = [ev for ev in r.run.stop_events if ev.kind == "hit"]
     assert all(ev.side == ("right" if ev.x_dot > 0 else "left") for ev in hits)
