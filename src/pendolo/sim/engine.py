@@ -61,11 +61,34 @@ class _Recorder:
         self.rows: list[tuple[float, ...]] = []
         self.modes: list[str] = []
         self.events: list[Event] = []
+        self.switches = (False, False)
+        self.mode = RUN
+        self.saturated = False
 
-    def row(self, t: float, state: Any, duty: float, x_ticks: float, phi_ticks: float,
+    def observe(self, t: float, left: bool, right: bool, mode: str, reason: str | None,
+                duty: float) -> None:
+        """Record what changed at this sample: switches, supervisor mode, saturation."""
+        if (left, right) != self.switches:
+            for side, pressed, before in (("left", left, self.switches[0]),
+                                          ("right", right, self.switches[1])):
+                if pressed and not before:
+                    self.event("limit_switch", t, side)
+            self.switches = (left, right)
+        if mode != self.mode:
+            self.event("mode", t, f"{self.mode} -> {mode}")
+            if mode == "FAULT" and reason:
+                kind = reason.split(":")[0].replace(" ", "_")
+                self.event(kind if kind in ("fall", "stall", "limit_switch") else "fault", t,
+                           reason)
+            self.mode = mode
+        saturated = abs(duty) >= 1.0 - 1e-12
+        if saturated != self.saturated:
+            self.event("saturation", t, "start" if saturated else "end")
+            self.saturated = saturated
+
+    def row(self, t: float, s: list[float], duty: float, x_ticks: float, phi_ticks: float,
             setpoint: float, mode: str) -> None:
-        self.rows.append((t, state[0], state[1], state[2], state[3], duty, x_ticks,
-                          phi_ticks, setpoint))
+        self.rows.append((t, s[0], s[1], s[2], s[3], duty, x_ticks, phi_ticks, setpoint))
         self.modes.append(mode)
 
     def event(self, kind: str, t: float, detail: str = "") -> None:
@@ -162,36 +185,20 @@ def simulate(params: RigParams | None = None, *, gains: Any = "theory",
     pulse_end = -math.inf
     ctrl.reset()
     mode, duty, applied = getattr(ctrl, "mode", RUN), 0.0, 0.0
-    saturated = False
-    switches = (False, False)
+    rec.mode = mode
     k = 0
     while True:
         t = k * T
-        x_ticks, phi_ticks, left, right = read(float(state[0]), float(state[2]), t)
+        now = state.tolist()                     # plain floats, once per sample
+        x_ticks, phi_ticks, left, right = read(now[0], now[2], t)
         start = not started and t >= sc.idle_s - 1e-12
         started = started or start
         duty = float(ctrl.step(Measurement(x_ticks, phi_ticks, left, right, start, False)))
         new_mode = getattr(ctrl, "mode", RUN)
-        rec.row(t, state, duty, x_ticks, phi_ticks, float(getattr(ctrl, "phi_setpoint", 0.0)),
+        rec.row(t, now, duty, x_ticks, phi_ticks, float(getattr(ctrl, "phi_setpoint", 0.0)),
                 new_mode)
-        # ---- events
-        if (left, right) != switches:
-            for side, now, before in (("left", left, switches[0]), ("right", right, switches[1])):
-                if now and not before:
-                    rec.event("limit_switch", t, side)
-            switches = (left, right)
-        if new_mode != mode:
-            rec.event("mode", t, f"{mode} -> {new_mode}")
-            reason = getattr(ctrl, "fault_reason", None)
-            if new_mode == "FAULT" and reason:
-                kind = reason.split(":")[0].replace(" ", "_")
-                rec.event(kind if kind in ("fall", "stall", "limit_switch") else "fault", t,
-                          reason)
-            mode = new_mode
-        now_saturated = abs(duty) >= 1.0 - 1e-12
-        if now_saturated != saturated:
-            rec.event("saturation", t, "start" if now_saturated else "end")
-            saturated = now_saturated
+        rec.observe(t, left, right, new_mode, getattr(ctrl, "fault_reason", None), duty)
+        mode = new_mode
         if held and mode == RUN:
             held = False
             state = _release(state, sc, params)

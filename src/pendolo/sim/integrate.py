@@ -80,16 +80,15 @@ class CompiledRigStepper(RigStepper):
 
     def __init__(self, params: RigParams, T_s: float, *, bridge: str = "brake",
                  h_max: float = 1e-3) -> None:
-        from pendolo.sim.kernel import constants
+        from pendolo.sim.kernel import advance, constants
 
         super().__init__(params, T_s, bridge=bridge, h_max=h_max)
         self._c = constants(params, bridge=bridge)
+        self._kernel = advance
 
     def advance(self, state: Array, duty: float, disturbance: float = 0.0) -> Array:
-        from pendolo.sim.kernel import advance
-
-        result: Array = advance(state, float(duty), float(disturbance), self.h,
-                                self.substeps, self._c)
+        result: Array = self._kernel(state, float(duty), float(disturbance), self.h,
+                                     self.substeps, self._c)
         return result
 
 
