@@ -57,14 +57,14 @@ def test_the_experiment_is_gentle():
 
 
 def test_recovers_r_a_b_v_max(fit_a):
-    # tolerance 1 %: the standard errors are 1e-4 relative (7000-tick motions read to
-    # half a tick), so 1 % leaves room for the RK4 model error (< 0.1 tick) and any bias;
-    # within 5 standard errors too, as the Jacobian's covariance promises
+    # tolerance 0.2 %: the standard errors are 1e-4 relative (7000-tick motions read to
+    # half a tick) and the fits land within 0.02 %, so 0.2 % leaves room for the RK4 model
+    # error (< 0.1 tick) and any bias; within 5 standard errors too, as the covariance says
     true = {"R_a": 18.0, "b": 0.25, "V_max": 22.0}
     assert set(fit_a.estimates) == set(true)
     for name, value in true.items():
         est = fit_a.estimates[name]
-        assert est.value == pytest.approx(value, rel=1e-2), name
+        assert est.value == pytest.approx(value, rel=2e-3), name
         assert abs(est.value - value) < 5 * est.se, name
         assert est.ci95[0] < est.value < est.ci95[1]
     assert fit_a.start == {"R_a": 24.9, "b": 0.1, "V_max": 24.0}
@@ -88,14 +88,14 @@ def test_recovers_the_other_way_round():
     log = read_rig_log(rig_demo_log(TRUE_B, noise=0.3, seed=4).table())
     fit = fit_rig(log, THESIS)
     for name, value in {"R_a": 32.0, "b": 0.05, "V_max": 26.0}.items():
-        assert fit.estimates[name].value == pytest.approx(value, rel=1e-2), name
+        assert fit.estimates[name].value == pytest.approx(value, rel=2e-3), name
 
 
 def test_known_b_fits_two_parameters(log_a):
     fit = fit_rig(log_a, THESIS, known_b=0.25)
     assert set(fit.estimates) == {"R_a", "V_max"} and fit.known_b == 0.25
-    assert fit.estimates["R_a"].value == pytest.approx(18.0, rel=1e-2)
-    assert fit.estimates["V_max"].value == pytest.approx(22.0, rel=1e-2)
+    assert fit.estimates["R_a"].value == pytest.approx(18.0, rel=2e-3)
+    assert fit.estimates["V_max"].value == pytest.approx(22.0, rel=2e-3)
     assert fit.summary()["assumed"]["b"] == 0.25
 
 
@@ -152,7 +152,7 @@ def test_converges_from_ten_times_off(log_a, start):
     fit = fit_rig(log_a, with_values(THESIS, dict(zip(("R_a", "b", "V_max"), start,
                                                       strict=True))))
     for name, value in {"R_a": 18.0, "b": 0.25, "V_max": 22.0}.items():
-        assert fit.estimates[name].value == pytest.approx(value, rel=1e-2), name
+        assert fit.estimates[name].value == pytest.approx(value, rel=2e-3), name
 
 
 def test_armature_inductance_is_a_fifth_state(log_a):
