@@ -4,7 +4,16 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench clean check-node
+
+# The MicroPython tests run the board's controllers under MicroPython built for WebAssembly:
+# they need Node.js (>= 18) and npm; the npm package itself is installed by the tests.
+check-node:
+	@command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1 || { \
+	  echo "make test: Node.js (>= 18) and npm are needed for the MicroPython tests;" \
+	       "install them (Debian: apt-get install nodejs npm) and run make test again" >&2; exit 1; }
+	@node -e 'process.exit(Number(process.versions.node.split(".")[0]) >= 18 ? 0 : 1)' || { \
+	  echo "make test: Node.js >= 18 is needed, found $$(node --version)" >&2; exit 1; }
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "pendolo needs Python >= 3.11")'
@@ -17,7 +26,7 @@ demo: $(STAMP)
 	mkdir -p out
 	$(BIN)/pendolo report -o out/report.html --figures out/figures
 
-test: $(STAMP)
+test: check-node $(STAMP)
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)
