@@ -52,7 +52,7 @@ def test_unreadable_file(tmp_path):
     with pytest.raises(InputError, match=r"missing\.csv: cannot read CSV file"):
         read_table(tmp_path / "missing.csv")
     (tmp_path / "bin.csv").write_bytes(b"\xff\xfe\x00\x81")
-    with pytest.raises(InputError, match="not a text file"):
+    with pytest.raises(InputError, match="not UTF-8 text"):
         read_table(tmp_path / "bin.csv")
 
 

@@ -17,7 +17,7 @@ THESIS = preset()
 
 
 def test_the_thesis_measurement():
-    # SPEC §2, thesis ch. 9: 60 samples, 41.253 rev/s = 259.201 rad/s at 23.7 V -> 0.091
+    # thesis ch. 9: 60 samples, 41.253 rev/s = 259.201 rad/s at 23.7 V -> 0.091
     omega = np.full(60, 2 * math.pi * 41.253)
     assert omega[0] == pytest.approx(259.201, abs=1e-3)
     fit = motor_constant(omega, 23.7, R_a=24.9)

@@ -1,18 +1,26 @@
 """R_a, b and V_max from an open-loop run (pendolo.identify.rig)."""
 
+import re
+
 import numpy as np
 import pytest
 
 from pendolo.errors import InputError
 from pendolo.identify import (
+    DEFAULT_FIT,
+    FITTABLE,
     RIG_EXPERIMENT,
+    RigLog,
     Segment,
     fit_rig,
+    noise_floor,
+    parse_fit,
     read_rig_log,
     rig_demo_log,
     simulate_log,
     with_values,
 )
+from pendolo.identify.rigmodel import initial_rest
 from pendolo.params import preset
 from pendolo.physics.motor import back_emf_damping, force_per_volt
 
@@ -166,3 +174,100 @@ def test_armature_inductance_is_a_fifth_state(log_a):
     x5, phi5 = simulate_log(log_a, p)
     assert np.max(np.abs(x5 - x4)) < 2.0 and np.max(np.abs(phi5 - phi4)) < 0.05
     assert np.max(np.abs(x5 - x4)) > 0.5                      # but it is a different model
+
+
+def test_parse_fit():
+    assert parse_fit("R_a, b,V_max,F_c,offset") == ("R_a", "b", "V_max", "F_c", "offset")
+    assert parse_fit(["dead_band"]) == ("dead_band",)
+    for text, part in (("R_a,c", "--fit must list names from R_a, b, V_max, F_c, v_c, "
+                                 "dead_band, offset, got 'c' in 'R_a,c'"),
+                       ("b,b", "each parameter once"),
+                       ("offset", "at least one of R_a, b, V_max, F_c, v_c, dead_band")):
+        with pytest.raises(InputError, match=re.escape(part)):
+            parse_fit(text)
+    with pytest.raises(InputError, match=r"must not list b when b is given \(--known-b 0.2"):
+        parse_fit("R_a,b", known_b=0.2)
+
+
+def test_default_fit_estimates_offsets(fit_a, log_a):
+    assert fit_a.offsets_fitted and fit_a.summary()["fitted"] == list(DEFAULT_FIT)
+    # the demo counts read the rod at -1000 and the cart at 0 while at rest; the fitted
+    # offsets are the least-squares ones, within the half tick of quantisation
+    assert fit_a.offsets == pytest.approx((0.0, -1000.0), abs=0.5)
+    xs, ps = simulate_log(log_a, fit_a.params, offsets=fit_a.offsets)
+    assert np.mean(xs - log_a.x_ticks) == pytest.approx(0.0, abs=1e-6)  # the mean residual
+    assert np.mean(ps - log_a.phi_ticks) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_noise_floor_from_the_initial_rest():
+    n = 40
+    t = 0.01 * np.arange(n)
+    duty = np.where(np.arange(n) >= 10, 0.1, 0.0)
+    rng = np.random.default_rng(0)
+    x = 100.0 + np.round(rng.normal(0.0, 2.0, n))
+    log = RigLog(t, duty, np.zeros(n, dtype=bool), x, np.full(n, -1000.0))
+    assert initial_rest(log) == 11                 # rows 0-9 at rest, row 10 read before
+    floor = noise_floor(log)
+    assert floor.rest_rows == 11
+    assert floor.mean[0] == pytest.approx(np.mean(x[:11]))
+    assert floor.sd == (pytest.approx(np.std(x[:11], ddof=1)), 0.0)
+    # a still encoder: only the quantisation of motion, 1/sqrt(12) tick, limit twice that
+    assert floor.expected_rms[1] == pytest.approx(1 / np.sqrt(12))
+    assert floor.limit_rms()[1] == pytest.approx(2 / np.sqrt(12))
+    # 11 rest rows measure the noise loosely: the limit is the 99.9 % upper bound
+    # (n - 1) / chi2_0.001(10) = 10 / 1.479 = 6.76 times its variance (scipy.stats.chi2)
+    assert floor.limit_rms()[0] == pytest.approx(
+        np.sqrt(10 / 1.4787 * floor.sd[0] ** 2 + 4 / 12), rel=1e-3)
+
+
+def test_offsets_from_the_rest_need_rest_rows():
+    log = read_rig_log(rig_demo_log(TRUE_A, segments=RIG_EXPERIMENT[1:]).table())
+    with pytest.raises(InputError, match=r"start with >= 5 rows at rest .* got 1; fit them"):
+        fit_rig(log, THESIS, fit="R_a,b,V_max")
+    fit = fit_rig(log, THESIS)                      # offsets fitted: fine, with a caveat
+    assert fit.estimates["b"].value == pytest.approx(0.25, rel=2e-3)
+    assert fit.warnings == ["only 1 row at rest before the first drive: the counts' noise "
+                            "is hardly measured, so the residual check leans on "
+                            "quantisation alone; log >= 5 rest rows"]
+
+
+def test_dead_band_needs_two_duty_levels():
+    one_level = tuple(s for s in RIG_EXPERIMENT if abs(s.duty) != 2.0)
+    log = read_rig_log(rig_demo_log(TRUE_A, segments=one_level).table())
+    with pytest.raises(InputError, match=r"must take >= 2 magnitudes .* got 1 \(0.1\)"):
+        fit_rig(log, THESIS, fit="R_a,b,V_max,dead_band,offset")
+
+
+def test_parameters_on_a_bound_are_named(log_a):
+    # no dead band in the log: the fit puts it on 0, says so, and still gives it a finite
+    # standard error (the Jacobian is taken inside the bounds, not zeroed there)
+    fit = fit_rig(log_a, THESIS, fit="R_a,b,V_max,dead_band,offset")
+    assert fit.at_bound == ("dead_band",)
+    db = fit.estimates["dead_band"]
+    assert 0.0 <= db.value < 1e-6 and 0.0 < db.se < 1e-3
+    assert any(w.startswith("dead_band = ") and "ended on a bound" in w
+               for w in fit.warnings)
+    assert fit.estimates["R_a"].value == pytest.approx(18.0, rel=2e-3)
+
+
+def test_summary_reports_the_model_check(fit_a):
+    s = fit_a.summary()
+    assert s["offset_ticks"]["from"] == "fitted" and s["rest_rows"] == 21
+    assert s["rest_sd_ticks"]["phi"] >= 0.0
+    for enc in ("x", "phi"):
+        assert s["residual_rms_ticks"][enc] <= s["residual_limit_ticks"][enc]
+        assert s["residual_limit_ticks"][enc] >= 2 * s["expected_rms_ticks"][enc] - 1e-12
+    assert s["assumed"]["F_c"] == 0.0 and s["assumed"]["v_c"] == 0.01
+    assert "R_a" not in s["assumed"] and s["warnings"] == []
+
+
+def test_with_values_reaches_every_fittable_field():
+    p = with_values(THESIS, {"F_c": 0.2, "v_c": 0.005, "dead_band": 0.03, "R_a": 20.0})
+    assert (p.cartpole.F_c, p.cartpole.v_c) == (0.2, 0.005)
+    assert (p.motor.dead_band, p.motor.R_a) == (0.03, 20.0)
+    assert set(FITTABLE) == {"R_a", "b", "V_max", "F_c", "v_c", "dead_band"}
+
+
+def test_known_b_with_b_in_the_fit_is_refused(log_a):
+    with pytest.raises(InputError, match="must not list b"):
+        fit_rig(log_a, THESIS, known_b=0.25, fit="R_a,b,V_max")

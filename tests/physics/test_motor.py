@@ -1,4 +1,4 @@
-"""The DC motor, the H-bridge and the gearbox (SPEC §4, thesis ch. 7-9)."""
+"""The DC motor, the H-bridge and the gearbox (thesis ch. 7-9)."""
 
 from dataclasses import replace
 
@@ -116,7 +116,7 @@ def test_speed_over_voltage():
 def test_time_constants():
     m = FULL
     tc = time_constants(m)
-    assert tc.electrical == pytest.approx(m.L_a / m.R_a)   # SPEC §7: L_a/R_a, not R_a/L_a
+    assert tc.electrical == pytest.approx(m.L_a / m.R_a)   # ch. 8 erratum: L_a/R_a, not R_a/L_a
     assert tc.mechanical == pytest.approx(m.R_a * m.J_m / (m.K**2 + m.R_a * m.beta))
     # well separated, the two poles sit near -1/tau_e and -1/tau_mech
     poles = np.sort(np.real(speed_over_voltage(m).poles()))
@@ -134,7 +134,7 @@ def test_time_constants():
 
 def test_cart_coupling_thesis_numbers():
     m = MotorParams()
-    # SPEC §4: damping K^2 tau_m^2 / (r^2 R_a) and F = (K tau_m / (r R_a)) V at stall
+    # docs/model.md: damping K^2 tau_m^2 / (r^2 R_a) and F = (K tau_m / (r R_a)) V at stall
     assert back_emf_damping(m) == pytest.approx(0.091**2 * 9 / (0.015**2 * 24.9))
     assert back_emf_damping(m) == pytest.approx(13.3028, rel=1e-5)
     assert force_per_volt(m) * m.V_max == pytest.approx(17.5422, rel=1e-5)

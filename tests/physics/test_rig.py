@@ -1,5 +1,6 @@
-"""The composed rig: bridge, motor, gearbox and cart-pendulum (SPEC §4, thesis ch. 9-10)."""
+"""The composed rig: bridge, motor, gearbox and cart-pendulum (thesis ch. 7-10)."""
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -8,10 +9,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pendolo.params import preset
-from pendolo.physics.cartpole import dynamics, energy, tap
+from pendolo.physics.cartpole import accelerations_of, dynamics, energy, tap
 from pendolo.physics.motor import back_emf_damping, effective_cartpole
 from pendolo.physics.rig import (
+    coulomb_step,
     drive_force,
+    dry_friction,
     rest_state,
     rig_current,
     rig_dynamics,
@@ -42,8 +45,8 @@ def test_state_size_and_rest():
 
 
 @given(s=states4, duty=duties)
-def test_thesis_rig_is_the_spec_force_law(s, duty):
-    # SPEC §4, L_a = J_m = beta = 0: F = (K tau_m / (r R_a)) (V_a - K tau_m x_d / r)
+def test_thesis_rig_is_the_force_law(s, duty):
+    # docs/model.md, L_a = J_m = beta = 0: F = (K tau_m / (r R_a)) (V_a - K tau_m x_d / r)
     mo = THESIS.motor
     F = mo.K * mo.tau_m / (mo.r * mo.R_a) * (mo.V_max * duty - mo.K * mo.tau_m * s[1] / mo.r)
     assert np.allclose(rig_dynamics(s, duty, THESIS), dynamics(s, F, THESIS.cartpole),
@@ -61,7 +64,7 @@ def test_rotor_reflection_satisfies_the_rotor_equation(s, duty):
     d = rig_dynamics(s, duty, p)
     x_dd, th_dd = d[1], d[3]
     F_b = ((cp.M + cp.m) * x_dd + cp.b * x_d - cp.m * cp.L * th_d**2 * np.sin(th)
-           + cp.m * cp.L * th_dd * np.cos(th))                           # SPEC §3
+           + cp.m * cp.L * th_dd * np.cos(th))                           # ch. 6 (5)
     G = mo.tau_m / mo.r
     w, w_d = G * x_d, G * x_dd
     i = float(rig_current(s, duty, p))
@@ -118,7 +121,7 @@ def test_current_state_drives_the_cart():
 def test_rig_tap():
     s0 = rest_state(THESIS)
     assert np.allclose(rig_tap(s0, 1.0, THESIS), tap(s0, 1.0, THESIS.cartpole))
-    # x_dot jumps by J / q = 1.6904 m/s per N s (SPEC §3, the B matrix)
+    # x_dot jumps by J / q = 1.6904 m/s per N s (the B matrix, docs/model.md)
     assert rig_tap(s0, 1.0, THESIS)[1] == pytest.approx(1.69040, rel=1e-5)
     # the rotor turns with the cart: a heavier effective cart jumps less
     s = rig_tap(rest_state(INDUCTIVE), 1.0, INDUCTIVE)
@@ -137,11 +140,70 @@ def test_inductance_to_zero_converges_to_algebraic_current(bridge):
     ref = integrate_rig(THESIS, y0, 1.5, duty=duty, bridge=bridge, method="LSODA",
                         rtol=1e-10, atol=1e-12)
     errors = []
-    for L_a in (1e-4, 1e-5):
+    # the smallest L_a the parameters allow is 1e-5 s of L_a / R_a, 0.249 mH with 24.9 Ohm
+    for L_a in (1e-3, 2.5e-4):
         p = replace(THESIS, motor=replace(THESIS.motor, L_a=L_a))
         y5 = np.append(y0, rig_current(y0, duty, THESIS, bridge=bridge))
         run = integrate_rig(p, y5, 1.5, duty=duty, bridge=bridge, method="LSODA",
                             rtol=1e-10, atol=1e-12)
         errors.append(np.max(np.abs(run.states[:, :4] - ref.states) / [1e-3, 1e-2, 1e-2, 1e-1]))
-    assert errors[1] < 0.2 * errors[0]                              # first order in L_a
-    assert errors[1] < 1e-2                                         # < 10 um, 0.1 mrad, ...
+    assert errors[1] < 0.3 * errors[0]                   # first order in L_a: 0.25 (4x less)
+    assert errors[1] < 5e-2                              # < 50 um, 0.5 mrad, ... (0.037)
+
+
+DRY = replace(ROTOR, cartpole=replace(ROTOR.cartpole, F_c=0.1, v_c=0.01))
+
+
+@given(s=states4, duty=duties, bridge=st.sampled_from(["brake", "coast"]))
+def test_dry_friction_is_a_force_against_the_motion(s, duty, bridge):
+    # the rig with F_c is the rig without it plus the force -F_c tanh(x_d / v_c) on the
+    # cart: the same as a disturbance of that size (docs/model.md)
+    F_dry = -0.1 * np.tanh(s[1] / 0.01)
+    assert np.allclose(rig_dynamics(s, duty, DRY, bridge=bridge),
+                       rig_dynamics(s, duty, ROTOR, bridge=bridge, disturbance=F_dry),
+                       rtol=1e-12, atol=1e-12)
+    assert float(dry_friction(s[1], DRY)) == pytest.approx(-F_dry, abs=1e-15)
+
+
+def test_zero_dry_friction_changes_no_bit():
+    # F_c = 0 (the default) subtracts an exact 0.0: the viscous model's numbers, bit for
+    # bit, in the order the rig computed them before it had dry friction
+    rng = np.random.default_rng(1)
+    S = rng.uniform(-1, 1, (200, 4)) * [0.1, 2, 4, 10]
+    duty = rng.uniform(-1.2, 1.2, 200)
+    mo = THESIS.motor
+    omega = S[:, 1] * mo.tau_m / mo.r
+    i_a = (mo.V_max * np.clip(duty, -1, 1) - mo.K * omega) / mo.R_a
+    F = mo.K * i_a * mo.tau_m / mo.r + 0.0
+    x_dd, th_dd = accelerations_of(S[:, 1], S[:, 2], S[:, 3], F, *(
+        getattr(THESIS.cartpole, k) for k in ("M", "m", "L", "J", "g", "b", "eta")))
+    d = rig_dynamics(S, duty, THESIS)
+    assert np.array_equal(d[:, 1], x_dd) and np.array_equal(d[:, 3], th_dd)
+
+
+@settings(max_examples=50)
+@given(s=states4, duty=duties, bridge=st.sampled_from(["brake", "coast"]))
+def test_power_balance_with_dry_friction(s, duty, bridge):
+    # dE/dt = F_motor x_d - b_eff x_d^2 - F_c tanh(x_d / v_c) x_d: dry friction only
+    # takes energy out, at the rate its force times the speed
+    cp = effective_cartpole(DRY)
+    d = rig_dynamics(s, duty, DRY, bridge=bridge)
+    h = 1e-6
+    E = [float(energy(np.array(s) + sgn * h * d, cp)) for sgn in (1, -1)]
+    dE = (E[0] - E[1]) / (2 * h)
+    F = float(drive_force(s, duty, DRY, bridge=bridge))
+    expected = F * s[1] - cp.b * s[1] ** 2 - float(dry_friction(s[1], DRY)) * s[1]
+    assert dE == pytest.approx(expected, rel=1e-5, abs=1e-5)
+    assert float(dry_friction(s[1], DRY)) * s[1] >= 0.0
+
+
+def test_coulomb_step_resolves_the_tanh():
+    assert coulomb_step(THESIS) == math.inf                          # no dry friction
+    p = replace(THESIS, cartpole=replace(THESIS.cartpole, F_c=0.1))
+    # stall force 17.54 N (+ 0.1 N) through J/q = 1.6904 1/kg: 29.8 m/s^2, and
+    # 0.01 m/s of it takes 0.335 ms; the slope's rate 10 N s/m * 1.69 needs only 17.7 ms
+    assert coulomb_step(p) == pytest.approx(0.01 / (17.64 * 1.6904), rel=2e-3)
+    assert coulomb_step(p, duty_max=0.1) == pytest.approx(0.01 / (1.854 * 1.6904), rel=2e-3)
+    stiff = replace(THESIS, cartpole=replace(THESIS.cartpole, F_c=5.0, v_c=1e-4))
+    rate = 5.0 / 1e-4 * 1.6904
+    assert coulomb_step(stiff, duty_max=0.0) == pytest.approx(0.3 / rate, rel=1e-4)

@@ -21,9 +21,10 @@ def test_numba_kernel_is_compiled():
 
 
 @pytest.mark.parametrize("bridge", ["brake", "coast"])
-@pytest.mark.parametrize("L_a", [0.0, 2e-3])
-def test_compiled_kernel_equals_numpy_stepper(bridge, L_a):
-    p = replace(preset(), motor=replace(MotorParams(), L_a=L_a, dead_band=0.05))
+@pytest.mark.parametrize(("L_a", "F_c"), [(0.0, 0.0), (2e-3, 0.0), (0.0, 0.2)])
+def test_compiled_kernel_equals_numpy_stepper(bridge, L_a, F_c):
+    p = replace(preset(), motor=replace(MotorParams(), L_a=L_a, dead_band=0.05),
+                cartpole=replace(preset().cartpole, F_c=F_c, v_c=0.005))
     rng = np.random.default_rng(4)
     n = 5 if L_a else 4
     fast = CompiledRigStepper(p, 0.005, bridge=bridge)
@@ -42,8 +43,33 @@ def test_stiff_current_gets_small_substeps():
     assert stepper.h <= 1e-3 / 24.9   # below L_a / R_a
 
 
+def test_dry_friction_gets_substeps_that_resolve_its_tanh():
+    # 0.1 N over 0.01 m/s: at the drive's 29.8 m/s^2 the tanh is crossed in 0.67 ms, so
+    # h <= 0.335 ms (coulomb_step): 15 sub-steps of 5 ms instead of 5; none without it
+    dry = replace(preset(), cartpole=replace(preset().cartpole, F_c=0.1))
+    assert CompiledRigStepper(preset(), 0.005).substeps == 5
+    assert CompiledRigStepper(dry, 0.005).substeps == 15
+
+
+@pytest.mark.parametrize("F_c", [0.1, 0.3])
+def test_rk4_matches_dop853_with_dry_friction(F_c):
+    # the same bound, 1e-6 in every state, over 5 s of closed loop with the cart's dry
+    # friction: the rod is balanced, so the cart reverses, crossing the tanh, many times.
+    # With the 1 ms step alone the error was 5e-5 rad/s (0.1 N) and 1.6e-4 (0.3 N); with
+    # the sub-steps of coulomb_step, 7e-8 and 2e-7: the rule matters
+    dry = params_from_mapping({"cartpole": {"F_c": F_c, "v_c": 0.005}})
+    g = replace(gain_preset("theory"), kp_x=0.0, kd_x=0.0)
+    ours, ref = (simulate(dry, gains=g, scenario="tilt:1", duration=5.0, ideal_sensing=True,
+                          integrator=name) for name in ("rk4", "scipy"))
+    assert ours.mode[-1] == ref.mode[-1] == "RUN"
+    assert np.count_nonzero(np.diff(np.sign(ours.x_dot))) > 5          # it reverses
+    for name in ("x", "x_dot", "theta", "theta_dot"):
+        err = np.max(np.abs(getattr(ours, name) - getattr(ref, name)))
+        assert err < 1e-6, (name, err)
+
+
 def test_rk4_matches_dop853_over_15_s_of_closed_loop():
-    # issue 4: below 1e-6 in every state over 15 s. The same controller runs in the loop
+    # below 1e-6 in every state over 15 s. The same controller runs in the loop
     # with each integrator; ideal sensing keeps a tick boundary from amplifying a
     # 1e-12 difference into a different count. The inner loop alone balances the rod.
     g = replace(gain_preset("theory"), kp_x=0.0, kd_x=0.0)

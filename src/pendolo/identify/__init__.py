@@ -6,11 +6,14 @@ Three methods, each a fit to a CSV log (docs/identification.md):
   known voltage, the thesis' 60-sample method (ch. 9);
 - :func:`~pendolo.identify.friction.coast_down`: the cart's viscous friction ``b`` from
   a coast-down with the bridge disabled;
-- :func:`~pendolo.identify.rig.fit_rig`: ``R_a``, ``b`` and ``V_max`` by least squares on
-  the simulated nonlinear rig, from an open-loop run with duty steps and coast segments.
+- :func:`~pendolo.identify.rig.fit_rig`: ``R_a``, ``b`` and ``V_max`` (and on request the
+  cart's dry friction ``F_c``, its smoothing ``v_c``, the bridge's dead band) by least
+  squares on the simulated nonlinear rig, from an open-loop run with duty steps and coast
+  segments; the counts' offsets estimated, the residual checked against the noise.
 
 :mod:`~pendolo.identify.logs` reads and validates the logs,
-:mod:`~pendolo.identify.demo` generates them from the simulator.
+:mod:`~pendolo.identify.rigmodel` simulates a rig log and measures its noise,
+:mod:`~pendolo.identify.demo` generates logs from the simulator.
 """
 
 from __future__ import annotations
@@ -40,9 +43,19 @@ from pendolo.identify.logs import (
     read_table,
 )
 from pendolo.identify.motor import MotorFit, k_from_ratio, motor_constant
-from pendolo.identify.rig import RigFit, fit_rig, simulate_log, with_values
+from pendolo.identify.rig import DEFAULT_FIT, FIT_CHOICES, RigFit, fit_rig, parse_fit
+from pendolo.identify.rigmodel import (
+    FITTABLE,
+    NoiseFloor,
+    noise_floor,
+    simulate_log,
+    with_values,
+)
 
 __all__ = [
+    "DEFAULT_FIT",
+    "FITTABLE",
+    "FIT_CHOICES",
     "KINDS",
     "LEVEL",
     "RIG_EXPERIMENT",
@@ -51,6 +64,7 @@ __all__ = [
     "Estimate",
     "FrictionFit",
     "MotorFit",
+    "NoiseFloor",
     "RigFit",
     "RigLog",
     "Segment",
@@ -66,6 +80,8 @@ __all__ = [
     "k_from_ratio",
     "motor_constant",
     "motor_demo_log",
+    "noise_floor",
+    "parse_fit",
     "parse_table",
     "read_coast_log",
     "read_rig_log",

@@ -234,7 +234,8 @@ def rig_demo_log(params: RigParams, *, amplitude: float = 0.1, sample: float = 0
     Parameters
     ----------
     params : RigParams
-        ``motor.R_a``, ``cartpole.b``, ``motor.V_max`` are the true values.
+        ``motor.R_a``, ``cartpole.b``, ``motor.V_max`` are the true values (and
+        ``cartpole.F_c``, ``motor.dead_band`` when nonzero).
     amplitude : float
         Duty of a unit step of ``segments``, in (0, 1].
     sample : float
@@ -269,11 +270,15 @@ def rig_demo_log(params: RigParams, *, amplitude: float = 0.1, sample: float = 0
     x_t, phi_t = _counts(all_states, params, noise, seed)
     t = sample * np.arange(len(duty))
     true = {"R_a": params.motor.R_a, "b": params.cartpole.b, "V_max": params.motor.V_max}
+    extra = {k: v for k, v in (("F_c", params.cartpole.F_c),
+                               ("dead_band", params.motor.dead_band)) if v > 0.0}
+    true.update(extra)
+    fit = f" --fit R_a,b,V_max,{','.join(extra)},offset" if extra else ""
     comments = ("pendolo demo log (rig): open-loop duty steps and coast segments from rest, "
                 "rod hanging; counts zeroed upright and centred (ch. 17)",
                 f"simulated with {_true_text(true)}; amplitude {amplitude:g}, "
                 f"encoder jitter {noise:g} ticks, seed {seed}",
-                "fit it: pendolo identify rig --csv FILE")
+                f"fit it: pendolo identify rig --csv FILE{fit}")
     return DemoLog("rig", {"t": t.tolist(), "duty": duty, "bridge": bridge,
                            "x_ticks": x_t, "phi_ticks": phi_t}, true, comments)
 

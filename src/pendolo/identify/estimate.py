@@ -59,10 +59,11 @@ def t_quantile(dof: int, level: float = LEVEL) -> float:
     return float(stdtrit(dof, 0.5 + level / 2.0))
 
 
-def covariance(jac: ArrayLike, residuals: ArrayLike) -> tuple[Array, int]:
+def covariance(jac: ArrayLike, residuals: ArrayLike, *, eliminated: int = 0
+               ) -> tuple[Array, int]:
     """Gauss-Newton covariance of a least-squares fit.
 
-    ``cov = s^2 (J^T J)^-1`` with ``s^2 = sum(r^2) / (N - p)``.
+    ``cov = s^2 (J^T J)^-1`` with ``s^2 = sum(r^2) / (N - p - eliminated)``.
 
     Parameters
     ----------
@@ -70,6 +71,11 @@ def covariance(jac: ArrayLike, residuals: ArrayLike) -> tuple[Array, int]:
         Jacobian of the residuals with respect to the parameters at the solution.
     residuals : array_like, shape (N,)
         Residuals at the solution.
+    eliminated : int
+        Linear parameters solved for inside the residuals (variable projection, e.g. an
+        offset subtracted as a mean): the residuals and ``jac`` are then the projected
+        ones, ``cov`` is the exact marginal covariance of the ``p`` others, and each
+        eliminated parameter costs one degree of freedom.
 
     Returns
     -------
@@ -77,14 +83,15 @@ def covariance(jac: ArrayLike, residuals: ArrayLike) -> tuple[Array, int]:
         Parameter covariance; a direction the data do not determine (a singular value
         of ``J`` below ``RCOND`` times the largest) gets an infinite variance.
     dof : int
-        Residual degrees of freedom ``N - p``.
+        Residual degrees of freedom ``N - p - eliminated``.
     """
     J = np.asarray(jac, dtype=float)
     r = np.asarray(residuals, dtype=float)
     N, p = J.shape
-    dof = N - p
+    dof = N - p - eliminated
     if dof < 1:
-        raise ValueError(f"need more residuals than parameters, got N = {N}, p = {p}")
+        raise ValueError(f"need more residuals than parameters, got N = {N}, "
+                         f"p = {p} + {eliminated}")
     s2 = float(r @ r) / dof                                   # residual variance
     _, S, Vt = np.linalg.svd(J, full_matrices=False)
     known = S > RCOND * S[0] if S[0] > 0 else np.zeros_like(S, dtype=bool)

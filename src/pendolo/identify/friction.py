@@ -3,7 +3,7 @@
 The cart is pushed and let go with the motor's bridge disabled (or the belt off), so no
 motor current flows and only friction decelerates it. The horizontal momentum of cart,
 rotor and rod, ``p = (M_eff + m) x_dot + m L cos(theta) theta_dot``, then obeys
-``dp/dt = -b_eff x_dot`` exactly (SPEC §3; the pivot friction is internal), with the
+``dp/dt = -b_eff x_dot`` exactly (thesis ch. 6; the pivot friction is internal), with the
 rotor reflected onto the cart (:func:`pendolo.physics.motor.effective_cartpole`)::
 
     M_tot = M + m + J_m (tau_m / r)^2,      b_eff = b + beta (tau_m / r)^2

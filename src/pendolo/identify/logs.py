@@ -205,15 +205,12 @@ def parse_table(text: str, source: str = "<csv>") -> Table:
 def read_table(path: str | Path) -> Table:
     """Read and parse a CSV file.
 
-    An unreadable file raises :class:`~pendolo.errors.InputError`.
+    A missing, unreadable, oversized or non-UTF-8 file raises
+    :class:`~pendolo.errors.InputError` (:func:`pendolo.io.read_text`).
     """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read CSV file ({exc.strerror})") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text file (CSV must be UTF-8)") from None
+    from pendolo.io import read_text
+
+    text = read_text(path, what="CSV file")
     return parse_table(text, str(path))
 
 

@@ -1,35 +1,38 @@
-"""R_a, b and V_max by least squares on the simulated rig (thesis ch. 8-10).
+"""R_a, b, V_max (and dry friction, dead band) by least squares on the simulated rig.
 
-The experiment: the rod hanging and still, the cart near the centre, the board applies
-a known sequence of duties (zero-order hold, one per sample) and disables the bridge for
-some segments ("coast"), logging both encoders. The fit simulates the nonlinear rig,
-:func:`pendolo.physics.rig.rig_dynamics`, from rest with the logged duty and bridge
-mode held over each sample interval (the simulator's fixed-step RK4,
-:func:`pendolo.sim.kernel.advance`), and minimises the difference
-between simulated and logged ticks with ``scipy.optimize.least_squares`` over
-``log R_a, log b, log V_max``.
+The experiment (thesis ch. 8-10): the rod hanging and still, the cart near the centre,
+the board applies a known sequence of duties (zero-order hold, one per sample) and
+disables the bridge for some segments ("coast"), logging both encoders. The fit
+simulates the nonlinear rig, :func:`pendolo.physics.rig.rig_dynamics`, from rest with
+the logged duty and bridge held over each sample interval (the simulator's fixed-step
+RK4, :func:`pendolo.identify.rigmodel.simulate_log`), and minimises the difference
+between simulated and logged ticks with ``scipy.optimize.least_squares``.
 
-What the data can tell apart (SPEC §4). With ``L_a = 0`` the motor's force on the cart
-is, with the bridge driving and inside saturation::
+What the data can tell apart (docs/identification.md). With ``L_a = 0`` the motor's
+force on the cart is, with the bridge driving and inside saturation::
 
     F = (K tau_m / (r R_a)) (V_max duty - K tau_m x_dot / r)
       = G duty - D_emf x_dot,     G = K tau_m V_max / (r R_a),  D_emf = K^2 tau_m^2 / (r^2 R_a)
 
 so the cart sees only the gain ``G`` and the total damping ``b + D_emf``: two numbers
 for three unknowns. A disabled bridge passes no current (while the back-EMF stays below
-the supply), and the cart coasts on ``b`` alone. Logs with coast segments therefore fix
-``b`` (coast), then ``R_a`` (``D_emf`` from the total damping, with ``K`` known) and
-``V_max`` (``G`` with ``R_a``). Without a coast segment ``b`` must be given
-(``known_b``, e.g. from :func:`pendolo.identify.friction.coast_down`).
+the supply), and the cart coasts on ``b`` (and the dry friction ``F_c``) alone. Logs
+with coast segments therefore fix ``b``, then ``R_a`` (``D_emf`` from the total damping,
+with ``K`` known) and ``V_max`` (``G`` with ``R_a``). Without a coast segment ``b`` must
+be given (``known_b``, e.g. from :func:`pendolo.identify.friction.coast_down`). A dead
+band ``d_0`` makes the force at duty ``d`` ``G (|d| - d_0) / (1 - d_0)``: told apart
+from ``V_max`` only by two or more duty levels.
 
-Assumed known (from the parameters): ``K``, ``tau_m``, ``r``, ``M``, ``m``, ``L``,
-``I``, ``g``, ``eta``, ``L_a``, ``J_m``, ``beta``, ``dead_band`` and the encoder scales.
+The counts' zero is the log's: the fit estimates the two offsets (eliminated as means,
+variable projection) or takes them from the rest before the first drive, and compares
+its residual with what noise and quantisation explain (:func:`fit_rig`, Notes).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -38,108 +41,81 @@ from numpy.typing import NDArray
 from pendolo.errors import InputError
 from pendolo.identify.estimate import Estimate, covariance
 from pendolo.identify.logs import RigLog
+from pendolo.identify.rigmodel import (
+    FITTABLE,
+    NoiseFloor,
+    noise_floor,
+    simulate_log,
+    step_for,
+    with_values,
+)
 from pendolo.params import RigParams
-from pendolo.physics.motor import back_emf_damping, effective_cartpole, force_per_volt
-from pendolo.physics.rig import state_size
-from pendolo.physics.sensors import ideal_ticks
+from pendolo.physics.motor import back_emf_damping, force_per_volt
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["MIN_SEGMENT_ROWS", "RigFit", "fit_rig", "simulate_log", "with_values"]
+__all__ = ["DEFAULT_FIT", "FIT_CHOICES", "MIN_REST_ROWS", "MIN_SEGMENT_ROWS",
+           "RESIDUAL_RATIO", "RigFit", "fit_rig", "parse_fit", "simulate_log",
+           "with_values"]
 
 Array = NDArray[np.float64]
-
-H_MAX = 1e-3
-"""Largest RK4 step [s], as the simulator's (docs/simulation.md)."""
-
-STIFF_STEP = 0.3
-"""RK4 step times the fastest decay rate: RK4's error there is 3e-6 of exp(-0.3)."""
 
 MIN_SEGMENT_ROWS = 10
 """Least number of coast rows (for ``b``) and of driven rows (for ``V_max``)."""
 
-NAMES = ("R_a", "b", "V_max")
-UNITS = {"R_a": "Ohm", "b": "N s/m", "V_max": "V"}
+MIN_REST_ROWS = 5
+"""Least number of rest rows to take the offsets from them, or to estimate the noise."""
+
+OFFSET = "offset"
+"""The name, in a fit set, of the counts' two offsets."""
+
+DEFAULT_FIT = ("R_a", "b", "V_max", OFFSET)
+"""What :func:`fit_rig` fits unless told otherwise."""
+
+FIT_CHOICES = (*FITTABLE, OFFSET)
+
+RESIDUAL_RATIO = 2.0
+"""A residual RMS above this many times what noise and quantisation explain is a warning."""
+
+WEIGHT_FLOOR = 0.05
+"""Smallest residual RMS [ticks] an encoder's weight divides by."""
 
 
-def with_values(params: RigParams, values: dict[str, float]) -> RigParams:
-    """``params`` with ``R_a``, ``b`` and/or ``V_max`` replaced."""
-    cp = replace(params.cartpole, b=values["b"]) if "b" in values else params.cartpole
-    mo_updates = {k: values[k] for k in ("R_a", "V_max") if k in values}
-    return replace(params, cartpole=cp, motor=replace(params.motor, **mo_updates))
-
-
-def fastest_rate(params: RigParams) -> float:
-    """Fastest decay rate [1/s] of the rig about hanging.
-
-    The cart's ``(b_eff + D_emf) J / q`` and, with ``L_a > 0``, the armature's
-    ``R_a / L_a``; it bounds the RK4 step, ``h <= STIFF_STEP / rate``.
-    """
-    cp = effective_cartpole(params)
-    rate = (cp.b + back_emf_damping(params.motor)) * cp.J / cp.q
-    if params.motor.L_a > 0.0:
-        rate = max(rate, params.motor.R_a / params.motor.L_a)
-    return float(rate)
-
-
-def simulate_log(log: RigLog, params: RigParams, *, h: float | None = None
-                 ) -> tuple[Array, Array]:
-    """Simulate the ticks of a log's duty and bridge, from rest.
+def parse_fit(text: str | Sequence[str], *, known_b: float | None = None) -> tuple[str, ...]:
+    """The fit set of a comma-separated list (``--fit``), checked.
 
     Parameters
     ----------
-    log : RigLog
-        Its first sample is taken as the rig at rest with the rod hanging; its counts
-        there are the offsets of the simulated counts.
-    params : RigParams
-    h : float, optional
-        Largest RK4 step [s]; default ``min(H_MAX, STIFF_STEP / fastest_rate(params))``.
-        Each sample interval is cut into equal steps no longer than ``h``.
-
-    Returns
-    -------
-    x_ticks, phi_ticks : ndarray, shape (n,)
-        Unquantised counts (:func:`pendolo.physics.sensors.ideal_ticks`).
-
-    Raises
-    ------
-    FloatingPointError
-        When the simulated state stops being finite.
-
-    Notes
-    -----
-    The RK4 is the simulator's (:func:`pendolo.sim.kernel.advance`, compiled on the
-    physics' own cores, :func:`pendolo.physics.rig.rig_derivative_of`), the duty of row
-    ``k`` held from ``t_k`` to ``t_k+1``.
+    text : str or sequence of str
+        Names from :data:`FIT_CHOICES`, e.g. ``"R_a,b,V_max,F_c,offset"``.
+    known_b : float, optional
+        ``b`` given: it must not also be fitted.
     """
-    from pendolo.sim.kernel import advance, constants
-
-    if h is None:
-        h = min(H_MAX, STIFF_STEP / fastest_rate(params))
-    c = {False: constants(params, bridge="brake"), True: constants(params, bridge="coast")}
-    n = len(log)
-    y = np.zeros(state_size(params))                  # rest, rod hanging (theta = 0)
-    states = np.empty((n, y.size))
-    states[0] = y
-    dts = np.diff(log.t)
-    steps = np.maximum(1, np.ceil(dts / h - 1e-9)).astype(int)
-    for k in range(n - 1):
-        y = advance(y, float(log.duty[k]), 0.0, float(dts[k] / steps[k]), int(steps[k]),
-                    c[bool(log.coast[k])])
-        states[k + 1] = y
-    x_t, phi_t = ideal_ticks(states, params)
-    x0, phi0 = ideal_ticks(states[0], params)
-    return log.x_ticks[0] + (x_t - x0), log.phi_ticks[0] + (phi_t - phi0)
+    names = [w.strip() for w in text.split(",")] if isinstance(text, str) else list(text)
+    shown = text if isinstance(text, str) else ",".join(text)
+    for name in names:
+        if name not in FIT_CHOICES:
+            raise InputError(f"--fit must list names from {', '.join(FIT_CHOICES)}, got "
+                             f"{name!r} in {shown!r}")
+    if len(set(names)) != len(names):
+        raise InputError(f"--fit must name each parameter once, got {shown!r}")
+    if not any(n in FITTABLE for n in names):
+        raise InputError(f"--fit must name at least one of {', '.join(FITTABLE)}, got "
+                         f"{shown!r}")
+    if known_b is not None and "b" in names:
+        raise InputError(f"--fit must not list b when b is given (--known-b {known_b:g}), "
+                         f"got {shown!r}")
+    return tuple(names)
 
 
 @dataclass(frozen=True)
 class RigFit:
-    """R_a, b and V_max fitted to a logged open-loop run."""
+    """Rig parameters fitted to a logged open-loop run."""
 
     estimates: dict[str, Estimate]
-    """``R_a`` [Ohm], ``b`` [N s/m], ``V_max`` [V]; ``b`` only when fitted."""
+    """The fitted parameters (:data:`~pendolo.identify.rigmodel.FITTABLE`), in SI units."""
     derived: dict[str, Estimate]
     """What the cart sees: ``damping`` ``b + D_emf`` [N s/m], ``gain`` ``G`` [N]."""
     start: dict[str, float]
@@ -150,10 +126,16 @@ class RigFit:
     """The parameters with the estimates in."""
     correlation: Array = field(repr=False)
     """Correlation matrix of the fitted parameters, in the order of ``estimates``."""
-    rms_x: float
-    """Root mean square residual of ``x_ticks`` [ticks]."""
-    rms_phi: float
-    """Root mean square residual of ``phi_ticks`` [ticks]."""
+    offsets: tuple[float, float]
+    """Counts ``x_ticks``, ``phi_ticks`` at the initial rest [ticks]."""
+    offsets_fitted: bool
+    """Offsets estimated by the fit (else the mean over the initial rest rows)."""
+    rms: tuple[float, float]
+    """Root mean square residual of ``x_ticks``, ``phi_ticks`` [ticks]."""
+    noise: NoiseFloor
+    """The counts' noise at the initial rest, and the residual it explains."""
+    at_bound: tuple[str, ...]
+    """Fitted parameters that ended on a bound of their field."""
     n_residuals: int
     dof: int
     nfev: int
@@ -167,29 +149,76 @@ class RigFit:
     """Simulated ``phi_ticks`` at the solution."""
 
     @property
+    def rms_x(self) -> float:
+        """Root mean square residual of ``x_ticks`` [ticks]."""
+        return self.rms[0]
+
+    @property
+    def rms_phi(self) -> float:
+        """Root mean square residual of ``phi_ticks`` [ticks]."""
+        return self.rms[1]
+
+    @property
     def warnings(self) -> list[str]:
-        """What makes the estimates doubtful, in words."""
-        return [] if self.converged else [f"the optimiser did not converge: {self.message}"]
+        """What makes the estimates doubtful, in words (:func:`fit_rig`, Notes)."""
+        out = [] if self.converged else [f"the optimiser did not converge: {self.message}"]
+        floor, n_rest = self.noise.expected_rms, self.noise.rest_rows
+        for enc, rms, exp, lim in zip(("x", "phi"), self.rms, floor,
+                                      self.noise.limit_rms(RESIDUAL_RATIO), strict=True):
+            if rms > lim:
+                out.append(
+                    f"the model does not explain the log: {enc}_ticks residual RMS "
+                    f"{rms:.3g} ticks is {rms / exp:.3g} times what noise and quantisation "
+                    f"explain ({exp:.3g} ticks from {n_rest} rest rows; limit {lim:.3g} "
+                    "ticks), so the estimates and their intervals are not to be trusted; "
+                    "look at the plot (--plot) and fit what the log shows (dry friction: "
+                    "--fit ...,F_c; a dead band: --fit ...,dead_band), or check K, the "
+                    "masses and the end stops")
+        if n_rest < MIN_REST_ROWS:
+            rows = "row" if n_rest == 1 else "rows"
+            out.append(f"only {n_rest} {rows} at rest before the first drive: the counts' "
+                       "noise is hardly measured, so the residual check leans on "
+                       f"quantisation alone; log >= {MIN_REST_ROWS} rest rows")
+        for name in self.at_bound:
+            e = self.estimates[name]
+            unit = "" if e.unit == "1" else f" {e.unit}"
+            out.append(f"{name} = {e.value:.4g}{unit} ended on a bound of its range: the "
+                       "best fit lies at or beyond it, and its interval ignores the bound")
+        for name, e in self.estimates.items():
+            if not math.isfinite(e.se):
+                out.append(f"the log does not determine {name}: its standard error is "
+                           "infinite")
+        return out
 
     def summary(self) -> dict[str, Any]:
         """The fit as plain JSON types."""
         names = list(self.estimates)
         return {
             "method": "rig",
+            "fitted": names + ([OFFSET] if self.offsets_fitted else []),
             "estimates": {k: e.as_dict() for k, e in self.estimates.items()},
             "derived": {k: e.as_dict() for k, e in self.derived.items()},
             "start": self.start,
             "known_b": self.known_b,
             "correlation": {f"{a}-{b}": float(self.correlation[i, j])
                             for i, a in enumerate(names) for j, b in enumerate(names) if i < j},
-            "residual_rms_ticks": {"x": self.rms_x, "phi": self.rms_phi},
+            "offset_ticks": {"x": self.offsets[0], "phi": self.offsets[1],
+                             "from": "fitted" if self.offsets_fitted else "initial rest"},
+            "residual_rms_ticks": {"x": self.rms[0], "phi": self.rms[1]},
+            "expected_rms_ticks": dict(zip(("x", "phi"), self.noise.expected_rms,
+                                           strict=True)),
+            "residual_limit_ticks": dict(zip(("x", "phi"),
+                                             self.noise.limit_rms(RESIDUAL_RATIO),
+                                             strict=True)),
+            "rest_rows": self.noise.rest_rows,
+            "rest_sd_ticks": dict(zip(("x", "phi"), self.noise.sd, strict=True)),
             "n_samples": len(self.log),
             "n_coast": int(np.count_nonzero(self.log.coast[:-1])),
             "n_residuals": self.n_residuals,
             "dof": self.dof,
             "nfev": self.nfev,
             "converged": self.converged,
-            "assumed": _assumed(self.params, self.known_b),
+            "assumed": _assumed(self.params, names, self.known_b),
             "warnings": self.warnings,
         }
 
@@ -226,21 +255,30 @@ class RigFit:
         return fig, (ax_x, ax_phi)
 
 
-def _assumed(params: RigParams, known_b: float | None) -> dict[str, float]:
-    cp, mo = params.cartpole, params.motor
-    out = {"K": mo.K, "tau_m": mo.tau_m, "r": mo.r, "M": cp.M, "m": cp.m, "L": cp.L,
-           "I": cp.I, "g": cp.g, "eta": cp.eta, "L_a": mo.L_a, "J_m": mo.J_m,
-           "beta": mo.beta, "dead_band": mo.dead_band}
+_ASSUMED = {"cartpole": ("M", "m", "L", "I", "g", "eta", "b", "F_c", "v_c"),
+            "motor": ("K", "tau_m", "r", "L_a", "J_m", "beta", "R_a", "V_max", "dead_band")}
+
+
+def _assumed(params: RigParams, fitted: list[str], known_b: float | None
+             ) -> dict[str, float]:
+    """The parameters the fit takes as known, with their values."""
+    out = {}
+    for section, keys in _ASSUMED.items():
+        sec = getattr(params, section)
+        out.update({k: float(getattr(sec, k)) for k in keys
+                    if k not in fitted and (k != "b" or known_b is not None)})
     if known_b is not None:
         out["b"] = known_b
     return out
 
 
-def _check_identifiable(log: RigLog, known_b: float | None) -> None:
+def _check_identifiable(log: RigLog, names: Sequence[str], known_b: float | None) -> None:
+    if known_b is not None and not (math.isfinite(known_b) and known_b >= 0.0):
+        raise InputError(f"known b must be >= 0 N s/m, got {known_b!r}")
     intervals = slice(0, len(log) - 1)                 # row k holds for [t_k, t_k+1)
     coast = log.coast[intervals]
     driven = ~coast & (log.duty[intervals] != 0.0)
-    if known_b is None and np.count_nonzero(coast) < MIN_SEGMENT_ROWS:
+    if "b" in names and np.count_nonzero(coast) < MIN_SEGMENT_ROWS:
         raise InputError(
             f"{log.source}: column 'bridge' must have >= {MIN_SEGMENT_ROWS} 'coast' rows to "
             f"fit b, got {np.count_nonzero(coast)}: with the bridge driving, b and R_a enter "
@@ -248,12 +286,25 @@ def _check_identifiable(log: RigLog, known_b: float | None) -> None:
     if np.count_nonzero(driven) < MIN_SEGMENT_ROWS:
         raise InputError(
             f"{log.source}: column 'duty' must be nonzero on >= {MIN_SEGMENT_ROWS} 'brake' "
-            f"rows to fit V_max, got {np.count_nonzero(driven)}")
+            f"rows to fit the motor, got {np.count_nonzero(driven)}")
+    levels = np.unique(np.abs(log.duty[intervals][driven]))
+    if "dead_band" in names and "V_max" in names and levels.size < 2:
+        raise InputError(
+            f"{log.source}: column 'duty' must take >= 2 magnitudes on driven rows to fit "
+            f"dead_band with V_max, got {levels.size} ({', '.join(f'{v:g}' for v in levels)})"
+            ": at one level the force shows only V_max (|d| - dead_band)/(1 - dead_band); "
+            "step to two amplitudes or leave dead_band out of --fit")
+    rest = noise_floor(log).rest_rows
+    if OFFSET not in names and rest < MIN_REST_ROWS:
+        raise InputError(
+            f"{log.source}: the log must start with >= {MIN_REST_ROWS} rows at rest (duty 0, "
+            f"brake) to take the counts' offsets from them, got {rest}; fit them instead "
+            f"(--fit ...,{OFFSET})")
 
 
-def _derived(params: RigParams, cov_log: Array, names: list[str], dof: int
+def _derived(params: RigParams, cov: Array, names: list[str], dof: int
              ) -> dict[str, Estimate]:
-    """``b + D_emf`` and ``G`` with their errors (delta method)."""
+    """``b + D_emf`` and ``G`` with their errors (delta method, in the searched variables)."""
     mo = params.motor
     D_emf, G = back_emf_damping(mo), force_per_volt(mo) * mo.V_max
     damping = params.cartpole.b + D_emf
@@ -263,29 +314,70 @@ def _derived(params: RigParams, cov_log: Array, names: list[str], dof: int
     vd = np.array([g_damp.get(k, 0.0) for k in names])
     vg = np.array([g_gain.get(k, 0.0) for k in names])
     with np.errstate(invalid="ignore"):
-        se_d = float(np.sqrt(vd @ cov_log @ vd))
-        se_g = float(np.sqrt(vg @ cov_log @ vg))
+        se_d = float(np.sqrt(vd @ cov @ vd))
+        se_g = float(np.sqrt(vg @ cov @ vg))
     return {"damping": Estimate.linear("b+D_emf", damping, se_d, dof, "N s/m"),
             "gain": Estimate.positive("G", G, se_g, dof, "N")}
 
 
+def _jacobian(resid: Any, z: Array, r0: Array, hi: Array) -> Array:
+    """Forward-difference Jacobian of ``resid`` at ``z``, stepping back from an upper bound.
+
+    The optimiser's own Jacobian has the columns of parameters on a bound zeroed; the
+    covariance needs the real slopes there too.
+    """
+    J = np.empty((r0.size, z.size))
+    for i in range(z.size):
+        step = 1e-6 * max(1.0, abs(float(z[i])))
+        if z[i] + step > hi[i]:
+            step = -step
+        zi = z.copy()
+        zi[i] += step
+        J[:, i] = (resid(zi) - r0) / step
+    return J
+
+
+def _rest_offset_covariance(jac: Array, weights: Array, noise: NoiseFloor) -> Array:
+    """What the error of offsets taken from the rest adds to the covariance.
+
+    An error ``dc`` of an encoder's offset shifts all its (weighted) residuals by
+    ``w dc``; to first order the solution moves by ``-pinv(J) E dc``, ``E`` the two
+    encoders' indicator columns. ``var(dc) = sd^2 / n_rest + 1/12``: the noise averaged
+    over the rest rows, and the quantisation of the still count, an error uniform over a
+    tick that no averaging removes (an upper bound once noise dithers it).
+    """
+    n = jac.shape[0] // 2
+    E = np.zeros((jac.shape[0], 2))
+    E[:n, 0], E[n:, 1] = weights[0], weights[1]
+    finite = np.all(np.isfinite(jac))
+    G = np.linalg.lstsq(jac, E, rcond=None)[0] if finite else np.full((jac.shape[1], 2),
+                                                                        np.inf)
+    var = np.array([sd**2 / noise.rest_rows + 1.0 / 12.0 for sd in noise.sd])
+    out: Array = (G * var) @ G.T
+    return out
+
+
 def fit_rig(log: RigLog, params: RigParams, *, known_b: float | None = None,
-            max_passes: int = 3) -> RigFit:
-    """Fit ``R_a``, ``b`` and ``V_max`` to a logged open-loop run.
+            fit: str | Sequence[str] | None = None, max_passes: int = 4) -> RigFit:
+    """Fit rig parameters to a logged open-loop run.
 
     Parameters
     ----------
     log : RigLog
-        Starts at rest with the rod hanging; has coast rows unless ``known_b`` is given
-        and driven rows (``brake``, duty != 0).
+        Starts at rest with the rod hanging; has coast rows to fit ``b`` and driven rows
+        (``brake``, duty != 0).
     params : RigParams
-        The known parameters, and the starting values of ``R_a``, ``b``, ``V_max``.
+        The known parameters, and the starting values of the fitted ones.
     known_b : float, optional
-        Cart friction [N s/m] known from elsewhere (a coast-down): then only ``R_a`` and
-        ``V_max`` are fitted.
+        Cart friction [N s/m] known from elsewhere (a coast-down), not fitted.
+    fit : str or sequence of str, optional
+        What to fit (:func:`parse_fit`): any of ``R_a``, ``b``, ``V_max``, ``F_c``,
+        ``v_c``, ``dead_band`` and ``offset``; default :data:`DEFAULT_FIT` (without ``b``
+        when ``known_b`` is given).
     max_passes : int
-        The RK4 step is fixed within a pass (so the residual is smooth) from the
-        current values; a new pass starts when the solution needs a shorter step.
+        The RK4 step and the encoders' weights are fixed within a pass (so the residual
+        is smooth); a new pass starts from the solution when it needs a shorter step or
+        other weights.
 
     Returns
     -------
@@ -293,61 +385,112 @@ def fit_rig(log: RigLog, params: RigParams, *, known_b: float | None = None,
 
     Notes
     -----
-    Residuals are simulated minus logged ticks, both encoders stacked, unweighted: the
-    quantisation error is one tick wide on both. Standard errors are
-    ``s^2 (J^T J)^-1`` in log space (:func:`pendolo.identify.estimate.covariance`),
-    mapped back to first order; intervals are the log-space t intervals mapped back.
+    Residuals are simulated minus logged ticks of both encoders, each divided by its own
+    residual RMS of the previous pass (1 in the first), so that an encoder with more
+    noise counts less and the pooled variance is that of independent residuals of equal
+    variance. ``R_a``, ``b``, ``V_max``, ``v_c`` are searched as logarithms, ``F_c`` and
+    ``dead_band`` as values within their fields' bounds.
+
+    Offsets: with ``offset`` in the fit set the two counts' offsets are the least-squares
+    ones, eliminated as the mean residual of each encoder (variable projection: the
+    residuals and their Jacobian are projected, exactly), at the cost of two degrees of
+    freedom; without, they are the mean counts over the initial rest, and their own error
+    is added to the covariance (:func:`_rest_offset_covariance`). Either way no single
+    noisy row sets them.
+
+    Standard errors: ``s^2 (J^T J)^-1`` in the searched variables
+    (:func:`pendolo.identify.estimate.covariance`), mapped back to first order; the
+    intervals are the searched variables' t intervals mapped back.
+
+    Model check: the residual RMS of each encoder is compared with what noise and whole
+    ticks explain, ``sqrt(s_rest^2 + 1/12)`` with ``s_rest`` the counts' standard
+    deviation over the rest before the first drive
+    (:func:`pendolo.identify.rigmodel.noise_floor`). Above :data:`RESIDUAL_RATIO` times
+    that (more after a short rest, :meth:`~pendolo.identify.rigmodel.NoiseFloor.limit_rms`)
+    the fit warns that the model does not explain the log: with a right model the ratio
+    is 1 within about 20 % (the spread of ``s_rest`` over 20 rest rows), and 2 is reached
+    by chance with probability ``P(chi2_20 / 20 < 1/4) = 3e-4``, while a missing 0.1 N
+    of dry friction makes it about 50.
     """
     from scipy.optimize import least_squares
 
-    if known_b is not None and not (math.isfinite(known_b) and known_b >= 0.0):
-        raise InputError(f"known b must be >= 0 N s/m, got {known_b!r}")
-    _check_identifiable(log, known_b)
+    names_all = (parse_fit(fit, known_b=known_b) if fit is not None else
+                 tuple(n for n in DEFAULT_FIT if not (n == "b" and known_b is not None)))
+    _check_identifiable(log, names_all, known_b)
+    names = [n for n in names_all if n in FITTABLE]
+    fit_offset = OFFSET in names_all
     base = params if known_b is None else with_values(params, {"b": known_b})
-    names = [k for k in NAMES if not (k == "b" and known_b is not None)]
-    start = {"R_a": base.motor.R_a, "b": base.cartpole.b, "V_max": base.motor.V_max}
-    start = {k: start[k] for k in names}
-    if start.get("b", 1.0) <= 0.0:
-        start["b"] = 0.01                              # log space needs b > 0 to begin
-    data = np.concatenate([log.x_ticks, log.phi_ticks])
+    specs = [FITTABLE[n] for n in names]
+    start = {n: float(getattr(getattr(base, s.section), n)) for n, s in zip(names, specs,
+                                                                            strict=True)}
+    noise = noise_floor(log)
+    rest_mean = noise.mean
+    data = (log.x_ticks, log.phi_ticks)
+    lo = np.array([-np.inf if s.log else s.lo for s in specs])
+    hi = np.array([np.inf if s.log else s.hi for s in specs])
+    scale = np.array([s.scale for s in specs])
 
-    def model(p: Array) -> RigParams:
-        return with_values(base, dict(zip(names, np.exp(p).tolist(), strict=True)))
+    def model(z: Array) -> RigParams:
+        return with_values(base, {n: s.decode(float(v))
+                                  for n, s, v in zip(names, specs, z, strict=True)})
 
-    p0, nfev = np.log(list(start.values())), 0
+    def raw(z: Array, h: float) -> tuple[Array, Array]:
+        """Simulated minus logged counts of each encoder, offsets applied."""
+        xs, ps = simulate_log(log, model(z), h=h, offsets=(0.0, 0.0) if fit_offset
+                              else rest_mean)
+        rx, rp = xs - data[0], ps - data[1]
+        if fit_offset:
+            rx, rp = rx - rx.mean(), rp - rp.mean()    # the least-squares offsets
+        return rx, rp
+
+    z0 = np.array([s.encode(start[n]) for n, s in zip(names, specs, strict=True)])
+    z0 = np.clip(z0, lo, hi)
+    weights, nfev = np.ones(2), 0
     for _ in range(max_passes):
-        h = min(H_MAX, STIFF_STEP / fastest_rate(model(p0)))
+        h, used = step_for(model(z0), log), weights
 
-        def resid(p: Array, h: float = h) -> Array:
+        def resid(z: Array, h: float = h, w: Array = weights) -> Array:
             try:
-                xs, ps = simulate_log(log, model(p), h=h)
+                rx, rp = raw(z, h)
             except FloatingPointError:
-                return np.full(data.size, 1e12)
-            return np.concatenate([xs, ps]) - data
+                return np.full(2 * len(log), 1e12)
+            return np.concatenate([w[0] * rx, w[1] * rp])
 
         with np.errstate(over="ignore", invalid="ignore"):
-            sol = least_squares(resid, p0, x_scale=1.0, diff_step=1e-6)
+            sol = least_squares(resid, z0, x_scale=scale, diff_step=1e-6, bounds=(lo, hi))
         nfev += sol.nfev
-        p0 = sol.x
-        if min(H_MAX, STIFF_STEP / fastest_rate(model(p0))) >= 0.9 * h:
-            break                                      # the step suits the solution
-    return _result(log, model(sol.x), sol, names, start, known_b, nfev, h)
-
-
-def _result(log: RigLog, fitted: RigParams, sol: Any, names: list[str],
-            start: dict[str, float], known_b: float | None, nfev: int, h: float) -> RigFit:
-    """The :class:`RigFit` of a least-squares solution in log space."""
-    cov, dof = covariance(sol.jac, sol.fun)
-    se_log = np.sqrt(np.diag(cov))
-    estimates = {k: Estimate.positive(k, float(v), float(s), dof, UNITS[k])
-                 for k, v, s in zip(names, np.exp(sol.x), se_log, strict=True)}
+        z0 = sol.x
+        rx, rp = raw(sol.x, h)
+        rms = np.array([np.sqrt(np.mean(rx**2)), np.sqrt(np.mean(rp**2))])
+        new_w = 1.0 / np.maximum(rms, WEIGHT_FLOOR)
+        same_w = abs(math.log(new_w[0] / new_w[1] * weights[1] / weights[0])) < math.log(1.1)
+        if step_for(model(sol.x), log) >= 0.9 * h and same_w:
+            break                                      # step and weights suit the solution
+        weights = new_w
+    fitted = model(sol.x)
+    jac = _jacobian(resid, sol.x, sol.fun, hi)
+    cov, dof = covariance(jac, sol.fun, eliminated=2 if fit_offset else 0)
+    if not fit_offset:
+        cov = cov + _rest_offset_covariance(jac, used, noise)
+    se = np.sqrt(np.diag(cov))
+    estimates = {}
+    for n, s, z, e in zip(names, specs, sol.x, se, strict=True):
+        value = s.decode(float(z))
+        estimates[n] = (Estimate.positive(n, value, float(e), dof, s.unit) if s.log else
+                        Estimate.linear(n, value, float(e), dof, s.unit))
     with np.errstate(invalid="ignore", divide="ignore"):
-        corr = cov / np.outer(se_log, se_log)
-    xs, ps = simulate_log(log, fitted, h=h)
+        corr = cov / np.outer(se, se)
+    xs, ps = simulate_log(log, fitted, h=h, offsets=(0.0, 0.0))
+    offsets = ((float(np.mean(data[0] - xs)), float(np.mean(data[1] - ps))) if fit_offset
+               else rest_mean)
+    x_sim, phi_sim = xs + offsets[0], ps + offsets[1]
+    rms_xp = (float(np.sqrt(np.mean((x_sim - data[0]) ** 2))),
+              float(np.sqrt(np.mean((phi_sim - data[1]) ** 2))))
+    at_bound = tuple(n for n, a in zip(names, sol.active_mask, strict=True) if a != 0)
     return RigFit(estimates=estimates, derived=_derived(fitted, cov, names, dof),
                   start=start, known_b=known_b, params=fitted, correlation=corr,
-                  rms_x=float(np.sqrt(np.mean((xs - log.x_ticks) ** 2))),
-                  rms_phi=float(np.sqrt(np.mean((ps - log.phi_ticks) ** 2))),
+                  offsets=offsets, offsets_fitted=fit_offset, rms=rms_xp, noise=noise,
+                  at_bound=at_bound,
                   n_residuals=2 * len(log), dof=dof, nfev=nfev,
                   converged=bool(sol.success), message=str(sol.message), log=log,
-                  x_sim=xs, phi_sim=ps)
+                  x_sim=x_sim, phi_sim=phi_sim)

@@ -1,4 +1,4 @@
-"""The DC motor, the gearbox and pulley, and the H-bridge (SPEC §4, thesis ch. 7-9).
+"""The DC motor, the gearbox and pulley, and the H-bridge (thesis ch. 7-9).
 
 Conventions, stated once for the motor and the drive:
 
@@ -16,7 +16,7 @@ Conventions, stated once for the motor and the drive:
 
   so, seen from the cart, the rotor adds the mass ``J_m (tau_m / r)^2`` and the viscous
   damping ``beta (tau_m / r)^2`` (:func:`effective_cartpole`); with ``L_a = 0`` the
-  back-EMF adds the damping ``K^2 tau_m^2 / (r^2 R_a)`` (SPEC §4);
+  back-EMF adds the damping ``K^2 tau_m^2 / (r^2 R_a)`` (docs/model.md);
 - the H-bridge (thesis ch. 9, ``V_a = V_max PWM / PWM_max``) maps the duty in [-1, 1] to
   ``V_a = V_max duty``, saturated at +-1, with an optional dead band. Duty 0 means 0 V:
   the bridge shorts the armature and the back-EMF still brakes ("brake" mode). A
@@ -100,7 +100,7 @@ def reflected_damping(motor: MotorParams) -> float:
 def back_emf_damping(motor: MotorParams) -> float:
     """Cart damping of the shorted armature with ``L_a = 0``: ``K^2 tau_m^2 / (r^2 R_a)``.
 
-    In N s/m (SPEC §4): with the thesis' numbers 13.30 N s/m, 133 times the cart's own
+    In N s/m (docs/model.md): with the thesis' numbers 13.30 N s/m, 133 times the cart's own
     friction ``b``.
     """
     return motor.K**2 * motor.tau_m**2 / (motor.r**2 * motor.R_a)
@@ -340,7 +340,7 @@ class MotorTimeConstants(NamedTuple):
     """The motor's electrical and mechanical time constants [s]."""
 
     electrical: float
-    """``L_a / R_a`` (SPEC §7: thesis ch. 8 prints ``R_a / L_a``)."""
+    """``L_a / R_a`` (thesis ch. 8 prints ``R_a / L_a``, an erratum)."""
     mechanical: float
     """``R_a J / (K^2 + R_a beta)``, with the load's inertia and friction in ``J``, ``beta``."""
 
@@ -359,7 +359,7 @@ def time_constants(motor: MotorParams, *, J_load: float = 0.0, beta_load: float 
 
     Notes
     -----
-    ``tau_e = L_a / R_a`` (the thesis' ch. 8 prints the reciprocal, SPEC §7) and
+    ``tau_e = L_a / R_a`` (the thesis' ch. 8 prints the reciprocal) and
     ``tau_mech = R_a J / (K^2 + R_a beta)`` with ``J = J_m + J_load``,
     ``beta = beta_m + beta_load``: the time constant of the speed with the current
     algebraic. When ``tau_e << tau_mech`` the poles of :func:`speed_over_voltage` are

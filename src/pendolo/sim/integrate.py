@@ -3,7 +3,7 @@
 The controller's duty is constant between samples, so the rig is integrated from one
 sample to the next by classic fourth-order Runge-Kutta with ``n`` equal sub-steps; its
 error against scipy's DOP853 is checked by the tests (below 1e-6 in every state over
-15 s of closed loop).
+15 s of closed loop, with and without the cart's dry friction).
 """
 
 from __future__ import annotations
@@ -14,10 +14,12 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from pendolo.errors import InputError
 from pendolo.params import RigParams
-from pendolo.physics.rig import rig_dynamics
+from pendolo.physics.rig import fastest_rate, rig_dynamics, stable_step
 
-__all__ = ["INTEGRATORS", "CompiledRigStepper", "RigStepper", "ScipyRigStepper", "rk4", "stepper"]
+__all__ = ["INTEGRATORS", "MAX_SUBSTEPS", "CompiledRigStepper", "RigStepper", "ScipyRigStepper",
+           "rk4", "stepper"]
 
 Array = NDArray[np.float64]
 
@@ -33,6 +35,11 @@ def rk4(f: Callable[[Array], Array], y: Array, h: float, n: int) -> Array:
     return y
 
 
+MAX_SUBSTEPS = 1000
+"""Most RK4 sub-steps per sample: a rig that needs more is refused (about 1 ms of compute
+per sample, an hour for an hour of rig time)."""
+
+
 class RigStepper:
     """Advance the rig by one sample period with the duty held.
 
@@ -44,8 +51,11 @@ class RigStepper:
     bridge : {"brake", "coast"}
         H-bridge mode, see :func:`pendolo.physics.rig.rig_dynamics`.
     h_max : float
-        Largest RK4 sub-step [s]. With ``L_a > 0`` the sub-step is also kept below the
-        electrical time constant ``L_a / R_a``, where explicit RK4 would go unstable.
+        Largest RK4 sub-step [s]; :func:`~pendolo.physics.rig.stable_step` shortens it
+        for a stiff rig (the electrical time constant ``L_a / R_a``, the back-EMF damping
+        of a strong motor or a large gear ratio, where explicit RK4 would go unstable) and
+        for the cart's dry friction ``F_c > 0``, whose ``tanh`` it resolves (0.34 ms for
+        0.1 N over 0.01 m/s: 15 sub-steps of a 5 ms sample instead of 5).
     """
 
     def __init__(self, params: RigParams, T_s: float, *, bridge: str = "brake",
@@ -53,10 +63,14 @@ class RigStepper:
         self.params = params
         self.T_s = float(T_s)
         self.bridge = bridge
-        mo = params.motor
-        if mo.L_a > 0.0:
-            h_max = min(h_max, mo.L_a / mo.R_a)
+        h_max = stable_step(params, h_max=h_max)
         self.substeps = max(1, math.ceil(self.T_s / h_max - 1e-9))
+        if self.substeps > MAX_SUBSTEPS:
+            raise InputError(
+                f"the rig is too stiff for the fixed-step simulator: its fastest decay rate "
+                f"{fastest_rate(params):.3g} 1/s needs RK4 steps of {h_max:.2g} s, "
+                f"{self.substeps} per sample of {self.T_s:g} s (at most {MAX_SUBSTEPS}); "
+                f"check motor.K, motor.R_a, motor.L_a, motor.tau_m, motor.r and cartpole.F_c")
         self.h = self.T_s / self.substeps
 
     def advance(self, state: Array, duty: float, disturbance: float = 0.0) -> Array:

@@ -53,7 +53,8 @@ def _advance(y: Any, duty: float, F_ext: float, h: float, n: int, c: Any) -> Any
             i_a = tmp[4] if has_current else 0.0
             x_dd, th_dd, di_a = rig_derivative_of(
                 tmp[1], tmp[2], tmp[3], i_a, duty, F_ext, c[0], c[1], c[2], c[3], c[4], c[5],
-                c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13], c[14] != 0.0)
+                c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13], c[14], c[15],
+                c[16] != 0.0)
             k[stage, 0] = tmp[1]
             k[stage, 1] = x_dd
             k[stage, 2] = tmp[3]

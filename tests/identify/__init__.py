@@ -1,0 +1,1 @@
+"""Tests of pendolo.identify (a package, for the shared independent simulator)."""
