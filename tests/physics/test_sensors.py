@@ -1,4 +1,4 @@
-"""Encoders, limit switches, end stops and their parameters (SPEC §1-2, thesis ch. 9, 16-17)."""
+"""Encoders, limit switches, end stops and their parameters (thesis ch. 9, 11, 16-17)."""
 
 import math
 from dataclasses import replace
@@ -43,7 +43,7 @@ def test_new_parameter_defaults():
     ("sensors", "switch_debounce", -0.001,
      r"sensors\.switch_debounce must be >= 0 s and <= 1 s, got -0\.001"),
     ("sensors", "switch_inset", -0.01,
-     r"sensors\.switch_inset must be >= 0 m and <= 100 m, got -0\.01"),
+     r"sensors\.switch_inset must be >= 0 m and <= [\d.]+ m, got -0\.01"),
     ("sensors", "switch_inset", 0.195,
      r"sensors\.switch_inset must be < rail_length/2 = 0\.195 m, got 0\.195"),
 ])
@@ -61,7 +61,7 @@ def test_new_parameter_boundaries_accepted():
 
 # --- encoders -----------------------------------------------------------------------
 
-def test_encoder_scales_spec():
+def test_encoder_scales_of_the_thesis():
     # ch. 9: the rail is 39540 ticks over 0.39 m; the rod 2000 ticks per revolution
     x, phi = ideal_ticks([[0.39, 0, np.pi + 2 * np.pi, 0], [0, 0, np.pi, 0]], S)
     assert x.tolist() == pytest.approx([39540.0, 0.0])
@@ -156,33 +156,68 @@ def test_rig_encoders_relative_to_calibration():
     assert (int(x), int(phi)) == (0, 0)                   # upright and centred: zero
     x, phi = enc.update([-0.01, 0.0, np.pi - 0.1, 0.0])
     assert int(x) == round(-0.01 * S.ticks_per_m)
-    assert int(phi) == round(-0.1 * S.ticks_per_rad)      # phi = theta - pi (SPEC §3)
+    assert int(phi) == round(-0.1 * S.ticks_per_rad)      # phi = theta - pi (docs/model.md)
     enc.calibrate([0.05, 0.0, 3.0, 0.0])
     assert [int(v) for v in enc.update([0.05, 0.0, 3.0, 0.0])] == [0, 0]
 
 
 # --- limit switches -----------------------------------------------------------------
 
-def test_bounce_shorter_than_debounce_is_ignored():
+def _readings(sw, feeds):
+    """The switch's reading after each ``(t, contact, touched)`` feed."""
+    return [bool(sw.update(c, t, touched)) for t, c, touched in feeds]
+
+
+@settings(max_examples=60, deadline=None)
+@given(raw=st.lists(st.booleans(), min_size=1, max_size=40),
+       touched=st.lists(st.booleans(), min_size=40, max_size=40),
+       lag=st.integers(0, 6), extra=st.one_of(st.just(0.0), st.floats(0.01, 0.9)))
+def test_the_reading_is_the_contact_delayed(raw, touched, lag, extra):
+    # feeds every 1 ms; a delay of (lag + extra) ms reaches the feed ceil(lag + extra) back:
+    # the reading is the contact, or a touch between feeds, of that feed (the RC's delay,
+    # latched: thesis ch. 16), and nothing before the first one
+    dt = 0.001
+    debounce = (lag + extra) * dt
+    back = lag + (extra > 0.0)
+    sw = LimitSwitch(0.195, "right", debounce=debounce)
+    touched = touched[: len(raw)]
+    feeds = [(round(k * dt, 9), c, tc)
+             for k, (c, tc) in enumerate(zip(raw, touched, strict=True))]
+    expected = [k >= back and (raw[k - back] or touched[k - back]) for k in range(len(raw))]
+    assert _readings(sw, feeds) == expected
+
+
+def test_a_touch_between_two_samples_is_seen_once_and_late():
+    # the cart reaches the switch and leaves it between two 5 ms samples: the latch keeps
+    # it, the RC delays it by 5 ms, so the sample after the touch reads it, once
     sw = LimitSwitch(0.195, "right", debounce=0.005)
-    t = np.arange(0, 0.02, 0.001)
-    raw = (t >= 0.003) & (t < 0.006)                      # a 3 ms bounce
-    out = [bool(sw.update(r, ti)) for r, ti in zip(raw, t, strict=True)]
-    assert not any(out)
+    t = [0.0, 0.005, 0.010, 0.015, 0.020]
+    touched = [False, False, True, False, False]            # during (0.005, 0.010]
+    out = _readings(sw, [(ti, False, tc) for ti, tc in zip(t, touched, strict=True)])
+    assert out == [False, False, False, True, False]
+    # a 3 ms bounce (1 ms grid) shorter than the 5 ms delay is delayed, not hidden
+    sw.reset()
+    grid = np.round(np.arange(0, 0.02, 0.001), 9)
+    raw = (grid >= 0.003) & (grid < 0.006)
+    on = grid[[bool(sw.update(r, ti)) for r, ti in zip(raw, grid, strict=True)]]
+    assert on.tolist() == pytest.approx([0.008, 0.009, 0.010])
 
 
-def test_press_held_longer_is_reported_after_debounce():
+def test_press_held_is_reported_after_the_delay_and_between_feeds_the_contact_holds():
     sw = LimitSwitch(0.195, "right", debounce=0.005)
     t = np.round(np.arange(0, 0.03, 0.001), 9)
     raw = (t >= 0.004) & (t < 0.020)                      # pressed 4..20 ms
     out = np.array([bool(sw.update(r, ti)) for r, ti in zip(raw, t, strict=True)])
     on = t[out]
-    assert on[0] == pytest.approx(0.009)                  # 4 ms + 5 ms debounce
-    assert on[-1] == pytest.approx(0.024)                 # release also debounced
-    # an interrupted press restarts the debounce timer
+    assert on[0] == pytest.approx(0.009)                  # 4 ms + 5 ms delay
+    assert on[-1] == pytest.approx(0.024)                 # the release is delayed too
+    assert out.sum() == raw.sum()                         # as long as the press
+    # fed at 0 and 1 ms (closed), then at 100 ms (open): closed until 100 ms, so the
+    # readings at 100 and 100.1 ms (which look back to 95 ms) are pressed
     sw.reset()
-    seq = [(0.000, True), (0.004, False), (0.005, True), (0.009, True), (0.010, True)]
-    assert [bool(sw.update(r, ti)) for ti, r in seq] == [False, False, False, False, True]
+    feeds = [(0.0, True, False), (0.001, True, False), (0.1, False, False),
+             (0.1001, False, False), (0.106, False, False)]
+    assert _readings(sw, feeds) == [False, False, True, True, False]
 
 
 def test_switch_positions_sides_and_validation():
@@ -192,6 +227,15 @@ def test_switch_positions_sides_and_validation():
     left, right = sw.sense([-0.19, 0.0, 0.186], 0.0)
     assert left.tolist() == [True, False, False]
     assert right.tolist() == [False, False, True]         # debounce 0: the raw contact
+    # where the cart went since the last reading latches a switch it touched
+    left, right = sw.sense([0.0, 0.0, 0.0], 0.005, ([-0.186, -0.1, 0.0], [0.0, 0.185, 0.1]))
+    assert left.tolist() == [True, False, False] and right.tolist() == [False, True, False]
+    left, right = sw.sense([0.0, 0.0, 0.0], 0.010)
+    assert not left.any() and not right.any()
+    # a batch read through the delay has the batch's shape from the first reading on
+    late = RailSwitches(replace(s, switch_debounce=0.005))
+    assert [r.shape for r in late.sense([0.19, 0.0, 0.0], 0.0)] == [(3,), (3,)]
+    assert late.sense([0.0, 0.0, 0.0], 0.005)[1].tolist() == [True, False, False]
     with pytest.raises(ValueError, match="unknown side 'up'"):
         LimitSwitch(0.0, "up")
     with pytest.raises(ValueError, match="debounce must be >= 0 s"):
@@ -206,9 +250,13 @@ def test_rig_sensors_read():
     board = RigSensors(preset())
     r = board.read([0.195, 0.0, np.pi, 0.0], t=0.0)
     assert int(r.x_ticks) == 19770 and int(r.phi_ticks) == 0   # half the rail
-    assert not bool(r.right)                                   # not yet debounced
-    r = board.read([0.195, 0.0, np.pi, 0.0], t=0.006)
-    assert bool(r.right) and not bool(r.left)
+    assert not bool(r.right)                                   # not yet through the RC
+    r = board.read([0.0, 0.0, np.pi, 0.0], t=0.005)
+    assert bool(r.right) and not bool(r.left)                  # 5 ms later, though gone
+    r = board.read([0.0, 0.0, np.pi, 0.0], t=0.010, swept=(-0.195, 0.0))
+    assert not bool(r.right) and not bool(r.left)              # the left touch: 5 ms on
+    r = board.read([0.0, 0.0, np.pi, 0.0], t=0.015)
+    assert bool(r.left) and not bool(r.right)
 
 
 # --- end stops ----------------------------------------------------------------------

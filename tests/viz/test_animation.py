@@ -1,5 +1,6 @@
 """Animation and filmstrip: geometry to scale, frame counts, writers, atomic files."""
 
+import json
 import math
 import os
 import stat
@@ -32,7 +33,7 @@ def run():
 
 
 def test_rod_tip_follows_the_sign_convention():
-    # phi = 0 upright; phi > 0 puts the top to the left (SPEC §3, scenarios: tilt)
+    # phi = 0 upright; phi > 0 puts the top to the left (docs/model.md, scenarios: tilt)
     assert rod_tip(0.1, 0.0, 0.5) == pytest.approx((0.1, 0.5))
     x_tip, y_tip = rod_tip(0.0, math.radians(10), 0.5)
     assert x_tip < 0 < y_tip
@@ -160,3 +161,56 @@ def test_mp4_pipes_every_frame_to_ffmpeg(run, tmp_path, monkeypatch):
     assert size == "640x320"
     assert int(n_bytes) == result.frames * 640 * 320 * 4     # RGBA frames, all of them
     assert result.format == "mp4" and result.frames == frame_indices(run.t, 5).size
+
+
+# --- where the motion is ------------------------------------------------------------
+
+def test_motion_span_ends_with_the_fall_or_the_settling():
+    # theory gains after the tap: the cart hits the left stop at 0.37 s, the switch faults
+    # the supervisor, the rod falls: the span ends when it first hangs
+    fell = simulate(gains="theory", scenario="tap", duration=10.0)
+    t0, t1 = fell.motion_span()
+    assert t0 == fell.t[0] and t1 < 2.0
+    k = int(np.searchsorted(fell.t, t1))
+    assert abs(fell.phi_unwrapped[k]) >= math.pi > np.max(np.abs(fell.phi_unwrapped[:k]))
+    # the tuned gains settle: the span ends when both phi and x have
+    settled = simulate(gains="tuned", scenario="tilt:2", duration=10.0)
+    m = settled.metrics()
+    t0, t1 = settled.motion_span()
+    assert t1 == pytest.approx(settled.disturbance_t + max(m.phi_settle_s, m.x_settle_s))
+    assert settled.motion_span(max_s=0.5) == pytest.approx((t0, t0 + 0.5))
+    # no fault, not settled (0.6 s is too short to be seen settled): all of it
+    short = simulate(gains="theory", scenario="tilt:3", duration=0.6)
+    assert short.meta["final_mode"] == "RUN" and short.metrics().x_settle_s is None
+    assert short.motion_span() == (0.0, pytest.approx(short.t[-1]))
+
+
+@pytest.mark.parametrize("text", ["1", "1:2:3", "a:b", "2:1", "-1:2", "0:inf", "nan:1", ""])
+def test_parse_span_rejects_bad_spans(text):
+    with pytest.raises(InputError, match=r"^--filmstrip-span must be T0:T1, two times \[s\] "
+                                         r"with 0 <= T0 < T1, got "):
+        animation.parse_span(text)
+    assert animation.parse_span("0:0.5") == (0.0, 0.5)
+
+
+def test_animate_filmstrip_frames_where_the_motion_is_or_over_a_span(tmp_path, capsys):
+    from pendolo.cli import main
+
+    out, strip = tmp_path / "a.gif", tmp_path / "strip.png"
+    argv = ["animate", "--gains", "theory", "--duration", "3", "--fps", "2", "-o", str(out),
+            "--filmstrip", str(strip), "--frames", "3", "--json"]
+    assert main(argv) == 0
+    doc = json.loads(capsys.readouterr().out)
+    expected = simulate(gains="theory", scenario="tap", duration=3.0).motion_span()
+    assert doc["filmstrip"]["span_s"] == pytest.approx(list(expected))
+    assert doc["filmstrip"]["span_s"][1] < 2.0           # the fall, not the 3 s record
+    assert main([*argv, "--filmstrip-span", "0.5:2.5"]) == 0
+    assert json.loads(capsys.readouterr().out)["filmstrip"]["span_s"] == [0.5, 2.5]
+    strip.unlink()
+    for bad, rule in [("2.5:0.5", "0 <= T0 < T1"), ("0:4", "end by the end of the run")]:
+        assert main([*argv, "--filmstrip-span", bad]) == 2
+        captured = capsys.readouterr()
+        lines = captured.err.strip().splitlines()
+        assert captured.out == "" and len(lines) == 1
+        assert "--filmstrip-span" in lines[0] and rule in lines[0] and bad in lines[0]
+        assert not strip.exists()

@@ -1,4 +1,4 @@
-"""Encoders, limit switches and end stops of the rail (SPEC §1, §4; thesis ch. 9, 16, 17).
+"""Encoders, limit switches and end stops of the rail (thesis ch. 9, 16, 17).
 
 Conventions, stated once for the sensor boundary:
 
@@ -12,12 +12,15 @@ Conventions, stated once for the sensor boundary:
   ``count = floor(u + phase)``, ``u`` the displacement in ticks and ``phase`` where the
   calibration position sits inside its cell (0.5: the count is ``u`` rounded);
 - the end stops are at ``x = +-rail_length / 2``; the limit switches close
-  ``switch_inset`` before them and report a change only once it has lasted
-  ``switch_debounce`` (thesis ch. 16: the left switch needed an RC filter).
+  ``switch_inset`` before them. The board reads a switch through an RC low-pass (thesis
+  ch. 16: 10 uF across R2 on the left one), a delay of ``switch_debounce``, and latches
+  its closing edges, so every contact is seen, however brief, ``switch_debounce`` after
+  it began (:class:`LimitSwitch`).
 """
 
 from __future__ import annotations
 
+from collections import deque
 from typing import NamedTuple
 
 import numpy as np
@@ -100,7 +103,7 @@ def ideal_ticks(state: ArrayLike, sensors: SensorParams | RigParams) -> tuple[Ar
 
 
 class QuadratureEncoder:
-    """An incremental encoder read by a quadrature counter (SPEC §1, thesis ch. 9).
+    """An incremental encoder read by a quadrature counter (thesis ch. 9).
 
     It counts the tick edges crossed since calibration, one by one, as the hardware
     does. Without noise and misses the count is :func:`quantize` of the position.
@@ -219,14 +222,26 @@ class RigEncoders:
 
 
 class LimitSwitch:
-    """A limit switch at one end of the rail, debounced in time (thesis ch. 16).
+    """A limit switch at one end of the rail, read through an RC filter and a latch (ch. 16).
 
-    The raw contact is closed while the cart is at or beyond ``position`` (``x >=
-    position`` on the right, ``x <= position`` on the left). The reported state follows
-    it only once it has differed from the reported one for ``debounce`` seconds without
-    interruption: a bounce shorter than ``debounce`` is ignored, a press held longer is
-    reported ``debounce`` after it began (at the first :meth:`update` from then on;
-    times are compared to within 1 ns, so a sample grid ``k T_s`` hits it exactly).
+    The contact is closed while the cart is at or beyond ``position`` (``x >= position``
+    on the right, ``x <= position`` on the left). The board reads it through the thesis'
+    RC low-pass (10 uF across R2), modelled as a pure delay of ``debounce`` seconds: a
+    low-pass delays a contact, it does not hide one that closes the switch. Every closing
+    edge of the filtered input is latched (an edge interrupt sets a flag, which the
+    reading at the next sample clears), so a contact is never missed however brief it is.
+    The reading at time ``t`` is pressed when the contact was closed at some instant of
+    ``(t_prev - debounce, t - debounce]``, ``t_prev`` the time of the previous reading:
+
+    - a press is reported ``debounce`` after it began, at the first :meth:`update` from
+      then on, and held ``debounce`` after it ended (times compared to within 1 ns, so
+      a sample grid ``k T_s`` meets it exactly);
+    - a contact shorter than a sample is reported once, ``debounce`` late;
+    - between the instants it is fed, the contact holds its last fed value.
+
+    The contact is fed at the instants of :meth:`update`, with, for what happened in
+    between, ``touched``: the cart reached the switch at some instant since the previous
+    update (the simulator tells it from the path between two samples).
 
     Parameters
     ----------
@@ -234,9 +249,16 @@ class LimitSwitch:
         Where the switch trips [m].
     side : {"left", "right"}
     debounce : float
-        Debounce time [s], >= 0 (0: the raw contact).
+        Delay of the RC filter [s], >= 0 (0: the raw contact, latched).
     pressed : array_like of bool
-        Initial reported state; its shape is the batch shape.
+        Initial contact and reading; its shape is the batch shape.
+
+    Examples
+    --------
+    >>> sw = LimitSwitch(0.195, "right", debounce=0.005)
+    >>> [bool(sw.update(c, t)) for c, t in [(False, 0.0), (True, 0.005), (False, 0.01),
+    ...                                       (False, 0.015)]]
+    [False, False, True, False]
     """
 
     def __init__(self, position: float, side: str, *, debounce: float = 0.005,
@@ -255,13 +277,14 @@ class LimitSwitch:
                 f"debounce={self.debounce:g})")
 
     def reset(self, pressed: ArrayLike = False) -> None:
-        """Forget the history; report ``pressed``."""
+        """Forget the history; the contact and the reading are ``pressed``."""
         self._pressed = np.array(pressed, dtype=bool)
-        self._since = np.full(self._pressed.shape, np.nan)   # when raw began to differ
+        self._level = self._pressed.copy()          # the filtered contact, last consumed
+        self._pending: deque[tuple[float, NDArray[np.bool_], NDArray[np.bool_]]] = deque()
         self._t: float | None = None
 
     def contact(self, x: ArrayLike) -> NDArray[np.bool_]:
-        """The raw, undebounced contact at cart position ``x`` [m]."""
+        """The raw contact at cart position ``x`` [m]."""
         xa = np.asarray(x, dtype=float)
         result: NDArray[np.bool_] = (xa >= self.position if self.side == "right"
                                      else xa <= self.position)
@@ -269,28 +292,45 @@ class LimitSwitch:
 
     @property
     def pressed(self) -> NDArray[np.bool_]:
-        """The debounced state reported at the last :meth:`update`."""
+        """The state read at the last :meth:`update`."""
         return self._pressed.copy()
 
-    def update(self, raw: ArrayLike, t: float) -> NDArray[np.bool_]:
-        """Feed the raw contact (bool) at time ``t`` [s]; return the debounced state."""
+    def update(self, raw: ArrayLike, t: float, touched: ArrayLike = False
+               ) -> NDArray[np.bool_]:
+        """Feed the contact (bool) at time ``t`` [s]; return the reading at ``t``.
+
+        ``touched`` (bool) says the contact closed at some instant since the previous
+        update, even if it is open at ``t``.
+        """
         if self._t is not None and t < self._t:
             raise ValueError(f"time must not go backwards: got t = {t!r} s after {self._t!r} s")
         self._t = t
-        differs = np.asarray(raw, dtype=bool) != self._pressed
-        since = np.where(differs, np.where(np.isnan(self._since), t, self._since), np.nan)
-        flip = differs & (t - since >= self.debounce - TIME_TOL)
-        self._pressed = np.where(flip, ~self._pressed, self._pressed)
-        self._since = np.where(flip, np.nan, since)
+        closed = np.asarray(raw, dtype=bool)
+        self._pending.append((t, closed, closed | np.asarray(touched, dtype=bool)))
+        due = t - self.debounce + TIME_TOL
+        seen = None
+        while self._pending and self._pending[0][0] <= due:
+            _, self._level, reached = self._pending.popleft()
+            seen = reached if seen is None else seen | reached
+        out = np.asarray(self._level if seen is None else seen)
+        self._pressed = np.array(np.broadcast_to(out, np.broadcast_shapes(out.shape, closed.shape)),
+                                 dtype=bool)
         return self.pressed
 
-    def sense(self, x: ArrayLike, t: float) -> NDArray[np.bool_]:
-        """:meth:`update` with the contact of cart position ``x`` [m] at time ``t`` [s]."""
-        return self.update(self.contact(x), t)
+    def sense(self, x: ArrayLike, t: float, reach: ArrayLike | None = None
+              ) -> NDArray[np.bool_]:
+        """:meth:`update` with the contact at cart position ``x`` [m] at time ``t`` [s].
+
+        ``reach`` [m], optional: the cart's farthest position towards the switch since
+        the previous call (the largest ``x`` for the right switch, the smallest for the
+        left one); the switch is touched if it lies at or beyond ``position``.
+        """
+        touched = False if reach is None else self.contact(reach)
+        return self.update(self.contact(x), t, touched)
 
 
 class RailSwitches:
-    """The two limit switches, at ``+-(rail_length/2 - switch_inset)`` (SPEC §1)."""
+    """The two limit switches, at ``+-(rail_length/2 - switch_inset)`` (thesis ch. 16)."""
 
     def __init__(self, sensors: SensorParams | RigParams, *, pressed: ArrayLike = False
                  ) -> None:
@@ -300,9 +340,16 @@ class RailSwitches:
         self.right = LimitSwitch(s.switch_x, "right", debounce=s.switch_debounce,
                                  pressed=pressed)
 
-    def sense(self, x: ArrayLike, t: float) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
-        """Debounced ``(left, right)`` at cart position ``x`` [m] and time ``t`` [s]."""
-        return self.left.sense(x, t), self.right.sense(x, t)
+    def sense(self, x: ArrayLike, t: float,
+              swept: tuple[ArrayLike, ArrayLike] | None = None
+              ) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        """Readings ``(left, right)`` at cart position ``x`` [m] and time ``t`` [s].
+
+        ``swept = (x_lo, x_hi)`` [m], optional: the lowest and highest cart positions
+        since the previous reading, which latch a switch the cart touched in between.
+        """
+        lo, hi = (None, None) if swept is None else swept
+        return self.left.sense(x, t, lo), self.right.sense(x, t, hi)
 
 
 class SensorReadings(NamedTuple):
@@ -313,9 +360,9 @@ class SensorReadings(NamedTuple):
     phi_ticks: IntArray
     """Rod encoder count [ticks], 0 at calibration (upright)."""
     left: NDArray[np.bool_]
-    """Left limit switch, debounced."""
+    """Left limit switch, as the board reads it (delayed and latched)."""
     right: NDArray[np.bool_]
-    """Right limit switch, debounced."""
+    """Right limit switch, as the board reads it (delayed and latched)."""
 
 
 class RigSensors:
@@ -348,11 +395,16 @@ class RigSensors:
         batch = np.shape(np.asarray(calibration, dtype=float)[..., 0])
         self.switches = RailSwitches(sensors, pressed=np.zeros(batch, dtype=bool))
 
-    def read(self, state: ArrayLike, t: float) -> SensorReadings:
-        """Counts and debounced switch states at ``state`` and time ``t`` [s]."""
+    def read(self, state: ArrayLike, t: float,
+             swept: tuple[ArrayLike, ArrayLike] | None = None) -> SensorReadings:
+        """Counts and switch readings at ``state`` and time ``t`` [s].
+
+        ``swept = (x_lo, x_hi)`` [m], optional: the cart's lowest and highest positions
+        since the previous reading (see :meth:`RailSwitches.sense`).
+        """
         st = np.asarray(state, dtype=float)
         x_ticks, phi_ticks = self.encoders.update(st)
-        left, right = self.switches.sense(st[..., 0], t)
+        left, right = self.switches.sense(st[..., 0], t, swept)
         return SensorReadings(x_ticks, phi_ticks, left, right)
 
 

@@ -2,13 +2,16 @@
 
 Every sample period ``T_s`` the engine does what the board does::
 
-    read the encoders (whole ticks) and the debounced limit switches
+    read the encoders (whole ticks) and the latched limit switches
     duty = controller.step(measurement)             # the very code that runs on the board
     hold the duty until the next sample              # (one sample later with delay=True)
 
 and in between integrates the rig (:class:`~pendolo.sim.integrate.RigStepper`), applies
-the end stops, and records what happened. :func:`simulate` is the one entry point the
-command line, the report and the tests use.
+the end stops, and records what happened. A limit switch sees every contact: where the
+cart went between two samples (:func:`~pendolo.sim.fastsensors.swept_range`, which
+includes any end-stop hit) latches it, and the board reads it ``switch_debounce`` later
+(the RC filter's delay). :func:`simulate` is the one entry point the command line, the
+report and the tests use.
 """
 
 from __future__ import annotations
@@ -21,25 +24,98 @@ import numpy as np
 
 from pendolo.controllers.base import Measurement
 from pendolo.errors import InputError, SimulationError
-from pendolo.params import RigParams, TimingParams, preset
+from pendolo.params import T_S_MAX, T_S_MIN, RigParams, TimingParams, preset
 from pendolo.physics.rig import rest_state, rig_tap
 from pendolo.physics.sensors import apply_end_stops
-from pendolo.sim.fastsensors import ScalarRigSensors
+from pendolo.sim.fastsensors import HERMITE_BULGE, ScalarRigSensors, swept_range
 from pendolo.sim.integrate import stepper as make_stepper
 from pendolo.sim.scenarios import Scenario, parse_scenario
 from pendolo.sim.trajectory import Event, Trajectory
 
-__all__ = ["simulate"]
+__all__ = ["MAX_SAMPLES", "MERGE_GAP_S", "check_run", "simulate"]
 
 RUN = "RUN"
 
 
-def _check_positive(name: str, value: float, unit: str, *, high: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+MAX_SAMPLES = 2_000_000
+"""Most samples one run may take after the release: about 0.9 GB of memory at
+:data:`BYTES_PER_SAMPLE`, and about 100 s at some 20,000 samples per second."""
+
+BYTES_PER_SAMPLE = 450
+"""Peak memory of a run per sample [bytes], measured with tracemalloc (about 410 for a
+20,000-sample run: the recorded rows and modes, then the Trajectory's arrays)."""
+
+MAX_NOISE = 100.0
+"""Largest encoder edge jitter [ticks, standard deviation]."""
+
+MAX_SEED = 2**32
+"""Seeds are integers in [0, 2**32)."""
+
+
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
+        raise InputError(f"{name} must be a number, got {value!r}")
+    number = float(value)
+    if not math.isfinite(number):
         raise InputError(f"{name} must be a finite number, got {value!r}")
-    if not 0.0 < value <= high:
-        raise InputError(f"{name} must be > 0 {unit} and <= {high:g} {unit}, got {value!r}")
-    return float(value)
+    return number
+
+
+def check_run(*, T_s: Any, duration: Any, seed: Any = 0, noise: Any = 0.0,
+              miss_probability: Any = 0.0,
+              names: dict[str, str] | None = None) -> tuple[float, float]:
+    """Check the timing, length, noise and seed of a run before any work.
+
+    The rules: ``T_S_MIN <= T_s <= T_S_MAX`` (0.1 ms to 100 ms); ``duration >= T_s``
+    and at most :data:`MAX_SAMPLES` samples (``duration / T_s``), the memory that would
+    need being said in the message; ``0 <= noise <= MAX_NOISE`` ticks;
+    ``0 <= miss_probability < 1``; ``seed`` an integer in ``[0, 2**32)`` (or a numpy
+    Generator).
+
+    Parameters
+    ----------
+    names : dict, optional
+        How the messages call each argument (``{"T_s": "--ts"}``); default its own name.
+
+    Returns
+    -------
+    (float, float)
+        ``T_s`` and the duration the run covers: ``duration`` rounded down to a whole
+        number of samples, so that the last sample is at or before it.
+    """
+    name = {"T_s": "T_s", "duration": "duration", "seed": "seed", "noise": "noise",
+            "miss_probability": "miss_probability", **(names or {})}
+    T = _number(name["T_s"], T_s)
+    if not T_S_MIN <= T <= T_S_MAX:
+        raise InputError(f"{name['T_s']} must be >= {T_S_MIN:g} s and <= {T_S_MAX:g} s, "
+                         f"got {T_s!r}")
+    d = _number(name["duration"], duration)
+    if not d >= T * (1.0 - 1e-9):
+        raise InputError(f"{name['duration']} must be >= the sample period T_s = {T:g} s, "
+                         f"got {duration!r}")
+    if d > MAX_SAMPLES * T_S_MAX:
+        raise InputError(f"{name['duration']} must be <= {MAX_SAMPLES * T_S_MAX:g} s "
+                         f"({MAX_SAMPLES} samples of at most {T_S_MAX:g} s), got {duration!r}")
+    n = math.floor(d / T + 1e-9)
+    if n > MAX_SAMPLES:
+        need = (n + 1) * BYTES_PER_SAMPLE
+        raise InputError(f"{name['duration']} {d:g} s at T_s = {T:g} s is {n} samples, about "
+                         f"{need / 1e9:.2g} GB of memory; at most {MAX_SAMPLES} samples "
+                         f"({MAX_SAMPLES * T:g} s at this T_s)")
+    if abs(n * T - d) > 1e-9 * max(1.0, d):
+        d = n * T
+    jitter = _number(name["noise"], noise)
+    if not 0.0 <= jitter <= MAX_NOISE:
+        raise InputError(f"{name['noise']} must be >= 0 ticks and <= {MAX_NOISE:g} ticks, "
+                         f"got {noise!r}")
+    miss = _number(name["miss_probability"], miss_probability)
+    if not 0.0 <= miss < 1.0:
+        raise InputError(f"{name['miss_probability']} must be >= 0 and < 1, "
+                         f"got {miss_probability!r}")
+    integer = isinstance(seed, int | np.integer) and not isinstance(seed, bool)
+    if not isinstance(seed, np.random.Generator) and not (integer and 0 <= seed < MAX_SEED):
+        raise InputError(f"{name['seed']} must be an integer >= 0 and < 2**32, got {seed!r}")
+    return T, d
 
 
 def _controller(controller: Any, gains: Any, params: RigParams) -> Any:
@@ -54,26 +130,55 @@ def _controller(controller: Any, gains: Any, params: RigParams) -> Any:
     return controller
 
 
+MERGE_GAP_S = 0.5
+"""Contacts closer than this [s] are one event: the cart at an end stop, a limit switch
+pressed, the duty saturated. A gap is the time between the end of one contact and the
+start of the next; the merged event's ``count`` is the number of contacts."""
+
+SATURATION = 1.0 - 1e-12
+"""``|duty|`` at or above which the duty counts as saturated."""
+
+# the intervals the recorder follows, by index in its flags
+SPANS = (("end_stop", "left"), ("end_stop", "right"), ("limit_switch", "left"),
+         ("limit_switch", "right"), ("saturation", ""))
+
+
+def _signs(detail: str, sign: int) -> str:
+    """The saturation's detail, ``duty +1``, ``duty -1`` or ``duty +-1``, with ``sign``."""
+    seen = {"duty +1": {1}, "duty -1": {-1}, "duty +-1": {1, -1}}.get(detail, set()) | {sign}
+    return "duty +-1" if len(seen) == 2 else f"duty {sign:+d}"
+
+
 class _Recorder:
-    """Collects one row per sample and the events, then builds the :class:`Trajectory`."""
+    """Collects one row per sample and the events, then builds the :class:`Trajectory`.
+
+    Instants (mode changes, the release, faults) are events as they come. What lasts is
+    followed as a flag per sample and becomes one event per stretch, merged with the
+    previous one of its kind and side when less than :data:`MERGE_GAP_S` apart: the cart
+    at an end stop (a hit during the interval that ends at the sample), a limit switch
+    read pressed, the duty at +-1.
+    """
 
     def __init__(self) -> None:
         self.rows: list[tuple[float, ...]] = []
         self.modes: list[str] = []
         self.events: list[Event] = []
-        self.switches = (False, False)
         self.mode = RUN
-        self.saturated = False
+        self.stop: str | None = None              # end stop hit since the last sample
+        self.flags: tuple[int, ...] = (0,) * len(SPANS)
+        self._last: dict[int, int] = {}           # span -> index of its last event
 
     def observe(self, t: float, left: bool, right: bool, mode: str, reason: str | None,
                 duty: float) -> None:
-        """Record what changed at this sample: switches, supervisor mode, saturation."""
-        if (left, right) != self.switches:
-            for side, pressed, before in (("left", left, self.switches[0]),
-                                          ("right", right, self.switches[1])):
-                if pressed and not before:
-                    self.event("limit_switch", t, side)
-            self.switches = (left, right)
+        """Record what changed at this sample: end stops, switches, mode, saturation."""
+        stop, self.stop = self.stop, None
+        sat = 1 if duty >= SATURATION else -1 if duty <= -SATURATION else 0
+        flags = (stop == "left", stop == "right", left, right, sat)
+        if flags != self.flags:
+            for i, (now, before) in enumerate(zip(flags, self.flags, strict=True)):
+                if now != before:
+                    self._span(i, t, bool(now), sat if i == 4 else 0)
+            self.flags = flags
         if mode != self.mode:
             self.event("mode", t, f"{self.mode} -> {mode}")
             if mode == "FAULT" and reason:
@@ -81,10 +186,26 @@ class _Recorder:
                 self.event(kind if kind in ("fall", "stall", "limit_switch") else "fault", t,
                            reason)
             self.mode = mode
-        saturated = abs(duty) >= 1.0 - 1e-12
-        if saturated != self.saturated:
-            self.event("saturation", t, "start" if saturated else "end")
-            self.saturated = saturated
+
+    def _span(self, i: int, t: float, on: bool, sign: int = 0) -> None:
+        """Span ``i`` starts (``on``) or ends at ``t``. A start less than
+        :data:`MERGE_GAP_S` after the end of the last one extends it; ``sign`` is the
+        saturation's (+1 or -1), 0 for the others."""
+        kind, side = SPANS[i]
+        last = self._last.get(i)
+        if last is not None:
+            ev = self.events[last]
+            if not on:
+                self.events[last] = replace(ev, t_end=t)
+                return
+            if ev.t_end is None or t - ev.t_end < MERGE_GAP_S - 1e-9:
+                self.events[last] = replace(
+                    ev, t_end=None, count=ev.count + (ev.t_end is not None),
+                    detail=_signs(ev.detail, sign) if sign else ev.detail)
+                return
+        if on:
+            self._last[i] = len(self.events)
+            self.events.append(Event(kind, t, _signs("", sign) if sign else side))
 
     def row(self, t: float, s: list[float], duty: float, x_ticks: float, phi_ticks: float,
             setpoint: float, mode: str) -> None:
@@ -96,9 +217,12 @@ class _Recorder:
 
     def trajectory(self, disturbance_t: float, meta: dict[str, Any]) -> Trajectory:
         a = np.array(self.rows, dtype=float).reshape(-1, 9)
+        t_last = float(a[-1, 0]) if a.size else 0.0
+        events = [replace(e, t_end=t_last) if i in self._last.values() and e.t_end is None
+                  else e for i, e in enumerate(self.events)]
         return Trajectory(t=a[:, 0], x=a[:, 1], x_dot=a[:, 2], theta=a[:, 3], theta_dot=a[:, 4],
                           duty=a[:, 5], x_ticks=a[:, 6], phi_ticks=a[:, 7],
-                          phi_setpoint_ticks=a[:, 8], mode=self.modes, events=self.events,
+                          phi_setpoint_ticks=a[:, 8], mode=self.modes, events=events,
                           disturbance_t=disturbance_t, meta=meta)
 
 
@@ -131,9 +255,10 @@ def simulate(params: RigParams | None = None, *, gains: Any = "theory",
     scenario : str or Scenario
         See :mod:`pendolo.sim.scenarios` (``tap``, ``tilt:DEG``, ``pulse:N:S``, ``start``).
     duration : float
-        Simulated time after the release [s].
+        Simulated time after the release [s], >= ``T_s`` and at most
+        :data:`MAX_SAMPLES` samples; the run ends at the last sample at or before it.
     T_s : float, optional
-        Sample period [s]; default ``params.timing.T_s`` (5 ms).
+        Sample period [s], 0.1 ms to 100 ms; default ``params.timing.T_s`` (5 ms).
     noise, miss_probability : float
         Encoder edge jitter [ticks] and probability of a missed edge.
     delay : bool
@@ -143,7 +268,7 @@ def simulate(params: RigParams | None = None, *, gains: Any = "theory",
     bridge : {"brake", "coast"}
         H-bridge mode at the duty commanded.
     seed : int
-        Seed of the encoder noise.
+        Seed of the encoder noise, in ``[0, 2**32)``.
     integrator : {"rk4", "rk4-numpy", "scipy"}
         The compiled fixed-step RK4 (default), the same RK4 in numpy, or scipy's DOP853
         called once per sample (the reference and the benchmark's peer).
@@ -156,6 +281,8 @@ def simulate(params: RigParams | None = None, *, gains: Any = "theory",
 
     Raises
     ------
+    InputError
+        A bad argument (:func:`check_run`), before any work.
     SimulationError
         If the state becomes non-finite; the message says when and where.
 
@@ -166,17 +293,18 @@ def simulate(params: RigParams | None = None, *, gains: Any = "theory",
     'RUN'
     """
     params = params if params is not None else preset()
-    if T_s is not None:
-        T_s = _check_positive("T_s", T_s, "s", high=1.0)
-        params = replace(params, timing=TimingParams(T_s=T_s))
-    T = params.timing.T_s
-    duration = _check_positive("duration", duration, "s", high=1e5)
+    T, duration = check_run(T_s=params.timing.T_s if T_s is None else T_s, duration=duration,
+                            seed=seed, noise=noise, miss_probability=miss_probability)
+    if T != params.timing.T_s:
+        params = replace(params, timing=TimingParams(T_s=T))
     sc = parse_scenario(scenario) if isinstance(scenario, str) else scenario
     ctrl = _controller(controller, gains, params)
     stepper = make_stepper(integrator, params, T, bridge=bridge)
     sensors = ScalarRigSensors(params, noise=noise, miss_probability=miss_probability, rng=seed)
     read = sensors.read_ideal if ideal_sensing else sensors.read
-    x_stop = params.sensors.x_stop
+    x_stop, switch_x = params.sensors.x_stop, params.sensors.switch_x
+    bulge = HERMITE_BULGE * T
+    swept: tuple[float, float] | None = None     # where the cart went since the last sample
     rec = _Recorder()
 
     state = rest_state(params)          # held by hand, upright, centred
@@ -190,7 +318,7 @@ def simulate(params: RigParams | None = None, *, gains: Any = "theory",
     while True:
         t = k * T
         now = state.tolist()                     # plain floats, once per sample
-        x_ticks, phi_ticks, left, right = read(now[0], now[2], t)
+        x_ticks, phi_ticks, left, right = read(now[0], now[2], t, swept)
         start = not started and t >= sc.idle_s - 1e-12
         started = started or start
         duty = float(ctrl.step(Measurement(x_ticks, phi_ticks, left, right, start, False)))
@@ -215,12 +343,17 @@ def simulate(params: RigParams | None = None, *, gains: Any = "theory",
             except FloatingPointError:
                 raise SimulationError(
                     f"the state became non-finite between t = {t:.4f} s and {t + T:.4f} s, "
-                    f"from x = {state[0]!r} m, theta = {state[2]!r} rad, duty = {u!r}"
+                    f"from x = {float(state[0])!r} m, theta = {float(state[2])!r} rad, "
+                    f"duty = {float(u)!r}"
                 ) from None
-            if abs(state[0]) >= x_stop:
+            x1, v1 = float(state[0]), float(state[1])
+            swept = None
+            if max(abs(now[0]), abs(x1)) + bulge * (abs(now[1]) + abs(v1)) >= switch_x:
+                swept = swept_range(now[0], now[1], x1, v1, T)   # near a switch
+            if abs(x1) >= x_stop:
                 state, hit = apply_end_stops(state, params)
                 if bool(np.any(hit)):
-                    rec.event("end_stop", (k + 1) * T, "left" if state[0] < 0 else "right")
+                    rec.stop = "left" if x1 < 0 else "right"    # seen at the next sample
         applied = duty
         k += 1
     if held:
@@ -229,7 +362,8 @@ def simulate(params: RigParams | None = None, *, gains: Any = "theory",
     meta = {"scenario": sc.name, "gains": gains if isinstance(gains, str) else "custom",
             "controller": type(ctrl).__name__, "final_mode": mode,
             "fault_reason": getattr(ctrl, "fault_reason", None),
-            "ticks_per_rev": params.sensors.ticks_per_rev, "T_s": T, "duration": duration,
+            "ticks_per_rev": params.sensors.ticks_per_rev, "x_stop": x_stop,
+            "switch_x": switch_x, "T_s": T, "duration": duration,
             "delay": delay,
             "ideal_sensing": ideal_sensing, "noise": noise, "bridge": bridge,
             "substeps": stepper.substeps, "integrator": integrator}

@@ -15,21 +15,53 @@ __all__ = ["Event", "Metrics", "Trajectory", "settling_time"]
 
 Array = NDArray[np.float64]
 
-PHI_BAND_DEG = 0.5   # phi settled inside +-0.5 degree (issue 4, thesis ch. 15 claim)
+PHI_BAND_DEG = 0.5   # phi settled inside +-0.5 degree (thesis ch. 15 claim)
 X_BAND_M = 0.005     # x settled inside +-5 mm
 MIN_HOLD_S = 0.5     # and seen there for at least this long before the record ends
+
+COUNT_NOUNS = {"end_stop": "contacts", "limit_switch": "presses", "saturation": "stretches"}
+"""What :meth:`Event.describe` calls the parts of a merged event."""
 
 
 @dataclass(frozen=True)
 class Event:
-    """Something that happened at one instant: a limit switch, a fault, a mode change."""
+    """Something that happened at one instant, or over an interval.
+
+    Instants (a mode change, the release, a fault) have ``t_end = None``. What lasts (the
+    cart at an end stop, a limit switch pressed, the duty saturated) spans ``[t, t_end)``:
+    ``t`` the first sample it was seen at, ``t_end`` the first sample it was over (or the
+    end of the record). Contacts that follow one another closely are one event; ``count``
+    says how many (see :data:`pendolo.sim.engine.MERGE_GAP_S`).
+    """
 
     kind: str
     t: float
     detail: str = ""
+    t_end: float | None = None
+    count: int = 1
+
+    @property
+    def duration(self) -> float:
+        """``t_end - t`` [s]; 0 for an instant."""
+        return 0.0 if self.t_end is None else self.t_end - self.t
+
+    def describe(self) -> str:
+        """The detail, with the interval and the count when there are any.
+
+        Examples
+        --------
+        >>> Event("end_stop", 4.71, "right", t_end=5.5, count=3).describe()
+        'right, until t = 5.500 s (3 contacts)'
+        """
+        if self.t_end is None:
+            return self.detail
+        text = f"{self.detail}, until t = {self.t_end:.3f} s"
+        noun = COUNT_NOUNS.get(self.kind, "times")
+        return text + (f" ({self.count} {noun})" if self.count > 1 else "")
 
     def as_dict(self) -> dict[str, Any]:
-        return {"kind": self.kind, "t": self.t, "detail": self.detail}
+        return {"kind": self.kind, "t": self.t, "t_end": self.t_end, "count": self.count,
+                "detail": self.detail}
 
 
 def settling_time(t: Array, y: Array, band: float, *, since: float = 0.0,
@@ -117,8 +149,65 @@ class Trajectory:
         wrapped: Array = -np.remainder(np.pi - (self.theta - np.pi), 2 * np.pi) + np.pi
         return wrapped
 
+    @property
+    def phi_unwrapped(self) -> Array:
+        """Rod angle from upright, ``theta - pi``, continuous through turns [rad].
+
+        A rod that falls reads +-pi once hanging and keeps counting if it swings over.
+        """
+        unwrapped: Array = np.unwrap(np.asarray(self.theta, dtype=float)) - np.pi
+        return unwrapped
+
+    def motion_span(self, *, max_s: float | None = None) -> tuple[float, float]:
+        """The part of the run where the motion is [s, on the run's clock].
+
+        What a filmstrip shows (``pendolo animate --filmstrip``). It starts one sample
+        before the release (the rod still held upright) and ends where the story does:
+
+        - the supervisor stopped the loop: when the rod, let go, first hangs (``|phi| =
+          180`` degrees), the end of the fall; the end of the record if it never does;
+        - the run settles (phi within 0.5 degree and x within 5 mm to the end, see
+          :meth:`metrics`): the later of the two;
+        - otherwise the whole record.
+
+        Parameters
+        ----------
+        max_s : float, optional
+            Longest span [s]; the span is cut to it.
+
+        Returns
+        -------
+        (t0, t1) : (float, float)
+            ``t0 < t1`` unless the record has a single sample.
+
+        Examples
+        --------
+        >>> from pendolo.sim import simulate
+        >>> t0, t1 = simulate(gains="theory", scenario="tap", duration=10.0).motion_span()
+        >>> t0, 0.4 < t1 < 2.0            # the cart hits the stop at 0.37 s, the rod falls
+        (0.0, True)
+        """
+        t = np.asarray(self.t, dtype=float)
+        k0 = max(0, int(np.searchsorted(t, self.disturbance_t - 1e-9)) - 1)
+        t0, t1 = float(t[k0]), float(t[-1])
+        fault = next((e.t for e in self.events if e.kind == "mode"
+                      and e.detail.endswith("FAULT") and e.t >= self.disturbance_t), None)
+        if fault is not None:
+            hanging = np.flatnonzero((t >= fault) & (np.abs(self.phi_unwrapped) >= np.pi))
+            if hanging.size:
+                t1 = float(t[hanging[0]])
+        else:
+            m = self.metrics()
+            if m.phi_settle_s is not None and m.x_settle_s is not None:
+                t1 = self.disturbance_t + max(m.phi_settle_s, m.x_settle_s)
+        if max_s is not None:
+            t1 = min(t1, t0 + float(max_s))
+        if not t1 > t0:
+            t1 = float(t[-1])
+        return t0, t1
+
     def metrics(self) -> Metrics:
-        """Settling times, peaks and effort after the disturbance (issue 4)."""
+        """Settling times, peaks and effort after the disturbance (docs/simulation.md)."""
         after = self.t >= self.disturbance_t
         duty = self.duty[after]
         dt = float(self.t[1] - self.t[0]) if self.t.size > 1 else 0.0

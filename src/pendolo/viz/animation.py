@@ -8,7 +8,7 @@ The scene is drawn in metres, with equal axis scales:
   :data:`CART_WIDTH` by :data:`CART_HEIGHT`), the pivot at its centre;
 - the rod: a line of its true length ``2 L`` from the pivot (the thesis' rod is a
   uniform rod of length 2L = 0.5 m, its centre of mass at L; docs/model.md), at
-  ``phi = theta - pi`` from upright, positive with its top to the left (SPEC §3):
+  ``phi = theta - pi`` from upright, positive with its top to the left (docs/model.md):
   the tip is at ``(x - 2 L sin(phi), 2 L cos(phi))``;
 - the angle setpoint from PID_X, ``phi_setpoint_ticks`` converted to radians, as a
   translucent "ghost" rod.
@@ -51,6 +51,7 @@ __all__ = [
     "check_animation_path",
     "filmstrip",
     "frame_indices",
+    "parse_span",
     "rod_tip",
     "save_animation",
 ]
@@ -88,7 +89,7 @@ def rod_tip(x: Any, phi: Any, length: float) -> tuple[Any, Any]:
     x : float or ndarray
         Cart (pivot) position [m].
     phi : float or ndarray
-        Rod angle from upright [rad], positive with the top to the left (SPEC §3).
+        Rod angle from upright [rad], positive with the top to the left (docs/model.md).
     length : float
         Rod length [m] (``2 L`` for the thesis' uniform rod).
 
@@ -244,25 +245,17 @@ class RigScene:
         self.pivot.set_data([x], [0.0])
 
 
-def _break_wraps(phi_deg: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``phi_deg`` with NaN where it wraps through +-180 degrees."""
-    out = np.array(phi_deg, dtype=float)
-    out[1:][np.abs(np.diff(out)) > 180.0] = np.nan
-    return out
-
-
 class _Traces:
     """phi(t) and x(t) on two small axes, traced with a cursor."""
 
     def __init__(self, ax_phi: Axes, ax_x: Axes, traj: Trajectory, scene: RigScene):
         self.t = traj.t
-        self.series = ((ax_phi, np.degrees(scene.phi), ROD_COLOR),
+        self.series = ((ax_phi, np.degrees(traj.phi_unwrapped), ROD_COLOR),
                        (ax_x, 100.0 * np.asarray(traj.x), "tab:green"))
-        self.drawn = (_break_wraps(self.series[0][1]), self.series[1][1])
         self.lines, self.dots = [], []
         ax_phi.plot(self.t, np.degrees(scene.phi_sp), color=GHOST_COLOR, lw=0.8, alpha=0.6,
                     label="setpoint")
-        for (ax, _, color), y in zip(self.series, self.drawn, strict=True):
+        for ax, y, color in self.series:
             ax.plot(self.t, y, color="0.8", lw=0.8)
             (line,) = ax.plot([], [], color=color, lw=1.2)
             (dot,) = ax.plot([], [], "o", color=color, ms=3)
@@ -275,7 +268,7 @@ class _Traces:
         peak = max(5.0, float(np.max(np.abs(self.series[0][1]))) * 1.1)
         ax_phi.set_ylim(-peak, peak)
         ax_phi.set_ylabel("phi [deg]", fontsize=8)
-        ax_phi.set_title("rod angle from upright", fontsize=8)
+        ax_phi.set_title("rod angle from upright (unwrapped)", fontsize=8)
         ax_phi.legend(loc="upper right", fontsize=6)
         xs = 100.0 * scene.x_stop
         for s in (-1, 1):
@@ -287,9 +280,8 @@ class _Traces:
 
     def update(self, k: int) -> None:
         """Trace up to sample ``k`` and put the cursor on it."""
-        for (_, y, _), drawn, line, dot in zip(self.series, self.drawn, self.lines, self.dots,
-                                               strict=True):
-            line.set_data(self.t[: k + 1], drawn[: k + 1])
+        for (_, y, _), line, dot in zip(self.series, self.lines, self.dots, strict=True):
+            line.set_data(self.t[: k + 1], y[: k + 1])
             dot.set_data([self.t[k]], [y[k]])
 
 
@@ -496,6 +488,25 @@ def save_animation(traj: Trajectory, path: str | Path, *, params: RigParams | No
     return AnimationResult(path, int(frames.size), fps, path.stat().st_size, suffix[1:])
 
 
+def parse_span(text: str, option: str = "--filmstrip-span") -> tuple[float, float]:
+    """``"T0:T1"`` as two times [s], ``0 <= T0 < T1``; InputError naming ``option`` if not.
+
+    Examples
+    --------
+    >>> parse_span("0.5:2")
+    (0.5, 2.0)
+    """
+    parts = str(text).split(":")
+    try:
+        t0, t1 = (float(v) for v in parts) if len(parts) == 2 else (math.nan, math.nan)
+    except ValueError:
+        t0 = t1 = math.nan
+    if not (math.isfinite(t0) and math.isfinite(t1) and 0.0 <= t0 < t1):
+        raise InputError(f"{option} must be T0:T1, two times [s] with 0 <= T0 < T1, "
+                         f"got {text!r}")
+    return t0, t1
+
+
 def filmstrip(traj: Trajectory, n: int = 6, *, params: RigParams | None = None,
               t_range: tuple[float, float] | None = None, ncols: int | None = None,
               title: str | None = None) -> tuple[Figure, list[Axes]]:
@@ -511,6 +522,8 @@ def filmstrip(traj: Trajectory, n: int = 6, *, params: RigParams | None = None,
         The rig the run was simulated with (default: the thesis preset).
     t_range : (float, float), optional
         First and last instant [s]; default the whole run.
+        :meth:`~pendolo.sim.trajectory.Trajectory.motion_span` gives where the motion
+        is, what ``pendolo animate --filmstrip`` shows.
     ncols : int, optional
         Panels per row; default ``n`` (one row).
     title : str, optional

@@ -16,16 +16,22 @@ if TYPE_CHECKING:
 
     from pendolo.sim.trajectory import Trajectory
 
-__all__ = ["EVENT_STYLE", "figure_png", "new_figure", "plot_trajectory", "render_png"]
+__all__ = ["EVENT_LEGEND", "SPAN_LEGEND", "figure_png", "new_figure", "plot_trajectory",
+           "render_png"]
 
-# how each kind of event is marked on a time axis
-EVENT_STYLE = {
+# how each kind of instant is marked on a time axis: a vertical line
+EVENT_LEGEND = {
     "release": ("tab:green", "release"),
-    "limit_switch": ("tab:red", "limit switch"),
-    "end_stop": ("black", "end stop"),
-    "fall": ("tab:purple", "fall"),
-    "stall": ("tab:brown", "stall"),
+    "fall": ("tab:purple", "fault: fall"),
+    "stall": ("tab:brown", "fault: stall"),
+    "limit_switch": ("tab:red", "fault: limit switch"),
     "fault": ("tab:red", "fault"),
+}
+
+# how each kind of interval is shaded, all sides and contacts under one legend entry
+SPAN_LEGEND = {
+    "end_stop": ("0.25", 0.30, "cart at an end stop"),
+    "limit_switch": ("tab:red", 0.15, "limit switch pressed"),
 }
 
 
@@ -67,28 +73,57 @@ def render_png(result: Any, *, size: tuple[float, float] = (8.0, 6.0), dpi: int 
     return buf.getvalue()
 
 
-def _mark_events(axes: Any, traj: Trajectory) -> None:
-    seen: set[str] = set()
+def _mark_events(axes: Any, traj: Trajectory) -> tuple[list[Any], list[str]]:
+    """Shade the intervals (end stops, switches) and draw a line at each instant.
+
+    The artists on the first axes carry the labels; returns one handle per label.
+    """
+    seen: dict[str, Any] = {}
     for ev in traj.events:
-        if ev.kind not in EVENT_STYLE:
-            continue
-        color, label = EVENT_STYLE[ev.kind]
-        for i, ax in enumerate(axes):
-            show = i == 0 and ev.kind not in seen
-            ax.axvline(ev.t, color=color, ls="--", lw=1.0, alpha=0.8,
-                       label=f"{label}" if show else None)
-        seen.add(ev.kind)
+        if ev.t_end is not None and ev.kind in SPAN_LEGEND:
+            color, alpha, label = SPAN_LEGEND[ev.kind]
+            # at least a sample, and wide enough to be seen: 0.4 % of the record
+            visible = 0.004 * float(traj.t[-1] - traj.t[0]) if len(traj.t) > 1 else 0.0
+            t_end = max(ev.t_end, ev.t + max(float(traj.meta.get("T_s", 0.0)), visible))
+            for i, ax in enumerate(axes):
+                span = ax.axvspan(ev.t, t_end, color=color, alpha=alpha, lw=0,
+                                  label=label if i == 0 and label not in seen else None)
+                seen.setdefault(label, span)
+        elif ev.t_end is None and ev.kind in EVENT_LEGEND:
+            color, label = EVENT_LEGEND[ev.kind]
+            for i, ax in enumerate(axes):
+                line = ax.axvline(ev.t, color=color, ls="--", lw=1.0, alpha=0.8,
+                                  label=label if i == 0 and label not in seen else None)
+                seen.setdefault(label, line)
+    return list(seen.values()), list(seen)
+
+
+def _hanging_lines(ax: Any, phi_deg: Any) -> None:
+    """Dotted lines at the odd multiples of 180 degrees the unwrapped angle reaches."""
+    lo, hi = float(np.min(phi_deg, initial=0.0)), float(np.max(phi_deg, initial=0.0))
+    first = True
+    for k in range(int(np.floor((lo - 90.0) / 360.0)), int(np.ceil((hi + 90.0) / 360.0)) + 1):
+        level = 180.0 + 360.0 * k
+        if lo - 30.0 <= level <= hi + 30.0:
+            ax.axhline(level, color="0.5", ls=":", lw=1.0, label="hanging" if first else None)
+            first = False
 
 
 def plot_trajectory(traj: Trajectory, *, title: str | None = None) -> tuple[Figure, Any]:
     """Rod angle and its setpoint, cart position, and duty against time, events marked.
+
+    The rod angle is ``theta - pi`` unwrapped (as ``pendolo openloop`` plots it): a rod
+    that falls reads +-180 degrees hanging and keeps counting if it swings over, with a
+    dotted line at each hanging level it reaches. What lasts is shaded (the cart at an
+    end stop, a limit switch pressed: one band per merged event); instants (the release,
+    a fault) are dashed lines.
 
     Parameters
     ----------
     traj : Trajectory
         A run of :func:`pendolo.simulate`.
     title : str, optional
-        Figure title; default names the scenario and the sample period.
+        Figure title; default names the scenario, the gains and the sample period.
 
     Returns
     -------
@@ -99,19 +134,34 @@ def plot_trajectory(traj: Trajectory, *, title: str | None = None) -> tuple[Figu
     t = traj.t
     ticks_per_deg = float(traj.meta.get("ticks_per_rev", 2000)) / 360.0
     a_phi, a_x, a_u = axes
-    a_phi.plot(t, np.degrees(traj.phi), color="tab:blue", label="rod angle phi")
+    phi_deg = np.degrees(traj.phi_unwrapped)
+    a_phi.plot(t, phi_deg, color="tab:blue", label="rod angle phi")
     a_phi.plot(t, traj.phi_setpoint_ticks / ticks_per_deg, color="tab:orange", ls="-",
                lw=1.0, label="rod setpoint (from PID_X)")
+    if np.max(np.abs(phi_deg), initial=0.0) > 90.0:
+        _hanging_lines(a_phi, phi_deg)
     a_phi.set_ylabel("phi [deg]")
+    a_phi.set_title("rod angle from upright (unwrapped), positive leaning left", fontsize=9)
     a_x.plot(t, 100.0 * traj.x, color="tab:blue", label="cart position x")
+    x_stop = traj.meta.get("x_stop")
+    if x_stop is not None:
+        for sign in (-1, 1):
+            a_x.axhline(100.0 * sign * float(x_stop), color="black", ls="--", lw=0.8,
+                        label="end stops" if sign > 0 else None)
     a_x.set_ylabel("x [cm]")
+    a_x.set_title("cart position from the rail's centre, positive to the right", fontsize=9)
     a_u.plot(t, traj.duty, color="tab:red", lw=1.0, label="PWM duty")
     a_u.set_ylabel("duty [-]")
     a_u.set_ylim(-1.1, 1.1)
+    a_u.set_title("duty commanded by the controller (+-1: saturated)", fontsize=9)
     a_u.set_xlabel("time t [s]")
-    _mark_events(axes, traj)
-    for ax in axes:
-        ax.legend(loc="upper right", fontsize=8)
+    curves = [ax.get_legend_handles_labels() for ax in axes]
+    handles, labels = _mark_events(axes, traj)
+    for ax, (h, lab) in zip(axes, curves, strict=True):
+        ax.legend(h, lab, loc="best", fontsize=7, framealpha=0.8)
+    if handles:
+        fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8,
+                   frameon=False)
     meta = traj.meta
     fig.suptitle(title or (f"Closed loop, scenario {meta.get('scenario', '?')}, gains "
                            f"{meta.get('gains', '?')}, T_s = {1e3 * meta.get('T_s', 0):g} ms"))
