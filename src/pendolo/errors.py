@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["InputError", "ParameterError", "SimulationError"]
+__all__ = ["InputError", "ParameterError", "SimulationError", "shown"]
 
 
 class InputError(ValueError):
@@ -19,3 +19,15 @@ class ParameterError(InputError):
 
 class SimulationError(RuntimeError):
     """A simulation that went numerically wrong (non-finite state), with when and where."""
+
+
+def shown(value: object, limit: int = 60) -> str:
+    """``repr(value)`` for a one-line message, cut to about ``limit`` characters.
+
+    Examples
+    --------
+    >>> shown(10**100, limit=20)
+    '10000000000000000000... (101 characters)'
+    """
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"

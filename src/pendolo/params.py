@@ -2,9 +2,9 @@
 
 Every field carries its SI unit, a one-line meaning and the rule it must obey in its
 dataclass metadata; :func:`fields_of` exposes them for the CLI and the docs. The
-default of every field is the thesis' value (SPEC §2, thesis ch. 11), completed by the
-values SPEC §6 infers from the thesis' transfer functions (``R_a``, ``V_max``) or that
-the thesis neglects (``L_a``, ``J_m``, ``beta``, ``eta``).
+default of every field is the thesis' value (thesis ch. 11), completed by the values
+inferred from the thesis' transfer functions (``R_a``, ``V_max``; docs/thesis.md) or that
+the thesis neglects (``L_a``, ``J_m``, ``beta``, ``eta``, the dry friction ``F_c``).
 
 Presets
 -------
@@ -12,7 +12,7 @@ Presets
     The default: exactly the numbers the thesis computes with (I = 2.3e-3 kg m^2, rounded).
 ``consistent-rod``
     The thesis' rod read as a uniform rod of length 2L = 0.5 m hinged at one end, its
-    centre of mass at L = 0.25 m: ``I = m (2L)^2 / 12`` (SPEC §7), unrounded.
+    centre of mass at L = 0.25 m: ``I = m (2L)^2 / 12`` (docs/thesis.md), unrounded.
 
 A TOML file holds any subset of the sections ``[cartpole]``, ``[motor]``, ``[sensors]``,
 ``[timing]`` and an optional top-level ``preset = "NAME"``; what it leaves out comes from
@@ -28,10 +28,14 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
-from pendolo.errors import InputError, ParameterError
+from pendolo.errors import InputError, ParameterError, shown
+from pendolo.io import read_text
 
 __all__ = [
+    "MIN_ELECTRICAL_TIME_CONSTANT",
     "PRESETS",
+    "T_S_MAX",
+    "T_S_MIN",
     "CartPoleParams",
     "FieldInfo",
     "MotorParams",
@@ -41,11 +45,25 @@ __all__ = [
     "TimingParams",
     "fields_of",
     "load_params",
+    "load_params_file",
     "load_toml",
     "params_from_mapping",
     "preset",
     "to_toml",
 ]
+
+T_S_MIN = 1e-4
+"""Shortest controller sample period [s]: 0.1 ms, ten thousand samples per simulated
+second; the firmware's PIDs on a microcontroller do not run faster."""
+
+T_S_MAX = 0.1
+"""Longest controller sample period [s]: 100 ms, about two samples within the upright
+rod's time constant (1 / 5.4 rad/s = 0.19 s with the thesis' rod), and at most 100 RK4
+sub-steps of 1 ms per sample."""
+
+MIN_ELECTRICAL_TIME_CONSTANT = 1e-5
+"""Smallest ``L_a / R_a`` [s] other than 0: the RK4 sub-step stays below it, so a shorter
+one would need more than 10^4 sub-steps per 0.1 s sample (0 neglects the inductance)."""
 
 
 def _q(default: float, unit: str, doc: str, *, lo: float, hi: float, lo_open: bool = True,
@@ -84,35 +102,40 @@ def _validate(section: str, obj: object) -> None:
         key = f"{section}.{f.name}"
         kind = meta["kind"]
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ParameterError(f"{key} must be a number, got {value!r}")
+            raise ParameterError(f"{key} must be a number, got {shown(value)}")
         if kind is int and not isinstance(value, int):
-            raise ParameterError(f"{key} must be an integer, got {value!r}")
-        if not math.isfinite(value):
+            raise ParameterError(f"{key} must be an integer, got {shown(value)}")
+        if isinstance(value, float) and not math.isfinite(value):
             raise ParameterError(f"{key} must be a finite number, got {value!r}")
         lo, hi = meta["lo"], meta["hi"]
         below = value <= lo if meta["lo_open"] else value < lo
-        if below or value > hi:
-            raise ParameterError(f"{key} must be {_rule(meta)}, got {value!r}")
+        if below or value > hi:     # ints of any size compare exactly with the float bounds
+            raise ParameterError(f"{key} must be {_rule(meta)}, got {shown(value)}")
 
 
 @dataclass(frozen=True)
 class CartPoleParams:
-    """The cart and the rod (SPEC §2-3, thesis ch. 6 and 11).
+    """The cart and the rod (thesis ch. 6 and 11).
 
     ``L`` is the distance from the pivot to the rod's centre of mass and ``I`` the rod's
     inertia about its centre of mass, so the inertia about the pivot is ``J = I + m L^2``.
     """
 
     M: float = _q(0.564, "kg", "cart + encoder block + pivot (0.212 + 0.277 + 0.075)",
-                  lo=0.0, hi=1000.0)
-    m: float = _q(0.110, "kg", "rod", lo=0.0, hi=1000.0)
-    L: float = _q(0.25, "m", "pivot to the rod's centre of mass", lo=0.0, hi=100.0)
+                  lo=0.01, hi=50.0, lo_open=False)
+    m: float = _q(0.110, "kg", "rod", lo=0.001, hi=10.0, lo_open=False)
+    L: float = _q(0.25, "m", "pivot to the rod's centre of mass", lo=0.01, hi=5.0,
+                  lo_open=False)
     I: float = _q(2.3e-3, "kg m^2", "rod inertia about its centre of mass (thesis m l^2/3)",
-                  lo=0.0, hi=1e4, lo_open=False)
-    g: float = _q(9.81, "m/s^2", "gravity", lo=0.0, hi=100.0)
-    b: float = _q(0.1, "N s/m", "cart viscous friction", lo=0.0, hi=1e4, lo_open=False)
+                  lo=0.0, hi=100.0, lo_open=False)
+    g: float = _q(9.81, "m/s^2", "gravity", lo=0.0, hi=30.0)
+    b: float = _q(0.1, "N s/m", "cart viscous friction", lo=0.0, hi=100.0, lo_open=False)
     eta: float = _q(0.0, "N m s/rad", "pivot viscous friction (not in the thesis)",
-                    lo=0.0, hi=1e3, lo_open=False)
+                    lo=0.0, hi=10.0, lo_open=False)
+    F_c: float = _q(0.0, "N", "cart Coulomb (dry) friction, F_c tanh(x_dot/v_c) (not in "
+                    "the thesis)", lo=0.0, hi=100.0, lo_open=False)
+    v_c: float = _q(0.01, "m/s", "smoothing speed of the Coulomb friction's tanh",
+                    lo=1e-4, hi=1.0, lo_open=False)
 
     def __post_init__(self) -> None:
         _validate("cartpole", self)
@@ -128,7 +151,7 @@ class CartPoleParams:
         return self.q_at(0.0)
 
     def q_at(self, theta: Any) -> Any:
-        """``q(theta) = (M + m) J - m^2 L^2 cos^2(theta)`` (SPEC §3), broadcast over ``theta``."""
+        """``q(theta) = (M + m) J - m^2 L^2 cos^2(theta)`` (ch. 6), broadcast over ``theta``."""
         import numpy as np
 
         return (self.M + self.m) * self.J - (self.m * self.L * np.cos(theta)) ** 2
@@ -141,46 +164,54 @@ class CartPoleParams:
 
 @dataclass(frozen=True)
 class MotorParams:
-    """The DC motor, the gearbox and pulley, and the H-bridge (SPEC §4, thesis ch. 7-9).
+    """The DC motor, the gearbox and pulley, and the H-bridge (thesis ch. 7-9).
 
-    ``R_a`` and ``V_max`` are inferred from the thesis' L_Phi (SPEC §6); ``L_a``, ``J_m``
+    ``R_a`` and ``V_max`` are inferred from the thesis' L_Phi (docs/thesis.md); ``L_a``, ``J_m``
     and ``beta`` are neglected by the thesis and default to 0.
     """
 
     K: float = _q(0.091, "V s/rad", "motor constant K = Ke = Km (measured, ch. 9)",
-                  lo=0.0, hi=100.0)
-    R_a: float = _q(24.9, "Ohm", "armature resistance (inferred, SPEC §6)", lo=0.0, hi=1e5)
-    L_a: float = _q(0.0, "H", "armature inductance (neglected)", lo=0.0, hi=10.0, lo_open=False)
-    J_m: float = _q(0.0, "kg m^2", "rotor inertia (neglected)", lo=0.0, hi=10.0, lo_open=False)
+                  lo=0.0, hi=10.0)
+    R_a: float = _q(24.9, "Ohm", "armature resistance (inferred, docs/thesis.md)", lo=0.0,
+                    hi=1000.0)
+    L_a: float = _q(0.0, "H", "armature inductance (neglected)", lo=0.0, hi=1.0, lo_open=False)
+    J_m: float = _q(0.0, "kg m^2", "rotor inertia (neglected)", lo=0.0, hi=1.0, lo_open=False)
     beta: float = _q(0.0, "N m s/rad", "rotor viscous friction (neglected)",
-                     lo=0.0, hi=100.0, lo_open=False)
-    tau_m: float = _q(3.0, "1", "gear reduction", lo=0.0, hi=1e4)
-    r: float = _q(0.015, "m", "pulley radius", lo=0.0, hi=10.0)
-    V_max: float = _q(24.0, "V", "H-bridge full-scale voltage at duty 1", lo=0.0, hi=1e4)
+                     lo=0.0, hi=10.0, lo_open=False)
+    tau_m: float = _q(3.0, "1", "gear reduction", lo=0.0, hi=1000.0)
+    r: float = _q(0.015, "m", "pulley radius", lo=0.001, hi=0.5, lo_open=False)
+    V_max: float = _q(24.0, "V", "H-bridge full-scale voltage at duty 1", lo=0.0, hi=1000.0)
     dead_band: float = _q(0.0, "1", "H-bridge dead band: |duty| up to it gives 0 V",
                           lo=0.0, hi=0.5, lo_open=False)
 
     def __post_init__(self) -> None:
         _validate("motor", self)
+        tau_e = self.L_a / self.R_a
+        if 0.0 < tau_e < MIN_ELECTRICAL_TIME_CONSTANT:
+            raise ParameterError(
+                f"motor.L_a must be 0 or give L_a/R_a >= {MIN_ELECTRICAL_TIME_CONSTANT:g} s "
+                f"(L_a >= {MIN_ELECTRICAL_TIME_CONSTANT * self.R_a:g} H with R_a = "
+                f"{self.R_a:g} Ohm), got {self.L_a!r}")
 
 
 @dataclass(frozen=True)
 class SensorParams:
-    """Encoders, rail, end stops and limit switches (SPEC §1-2, thesis ch. 9, 11, 16).
+    """Encoders, rail, end stops and limit switches (thesis ch. 9, 11, 16).
 
     The rail's 0.39 m = 39540 ticks is the travel of the cart's centre between the two
     end stops, at ``x = +-rail_length / 2``; the limit switches trip ``switch_inset``
     before them (default 0: at the stops).
     """
 
-    ticks_per_rev: int = _q(2000, "ticks", "pendulum encoder, 500 lines x4 quadrature",
-                            lo=0, hi=10**9, kind=int)
-    rail_length: float = _q(0.39, "m", "usable rail length", lo=0.0, hi=100.0)
+    ticks_per_rev: int = _q(2000, "ticks", "pendulum encoder ticks per turn (500 lines x4 "
+                            "quadrature)", lo=0, hi=10**7, kind=int)
+    rail_length: float = _q(0.39, "m", "usable rail length", lo=0.01, hi=10.0, lo_open=False)
     rail_ticks: int = _q(39540, "ticks", "cart encoder ticks over the rail length",
-                         lo=0, hi=10**12, kind=int)
+                         lo=0, hi=10**9, kind=int)
     switch_inset: float = _q(0.0, "m", "limit switches trip this far inside the end stops",
-                             lo=0.0, hi=100.0, lo_open=False)
-    switch_debounce: float = _q(0.005, "s", "limit-switch debounce time (thesis: RC, 10 uF)",
+                             lo=0.0, hi=10.0, lo_open=False)
+    switch_debounce: float = _q(0.005, "s", "limit-switch RC filter delay (thesis: 10 uF "
+                                "across R2); contacts are latched, never missed",
                                 lo=0.0, hi=1.0, lo_open=False)
 
     def __post_init__(self) -> None:
@@ -213,9 +244,10 @@ class SensorParams:
 
 @dataclass(frozen=True)
 class TimingParams:
-    """The controller's sample period (not given by the thesis: "a few ms", ch. 17)."""
+    """The controller's sample period (not given by the thesis: "a few ms", ch. 16)."""
 
-    T_s: float = _q(0.005, "s", "controller sample period", lo=0.0, hi=1.0)
+    T_s: float = _q(0.005, "s", "controller sample period", lo=T_S_MIN, hi=T_S_MAX,
+                    lo_open=False)
 
     def __post_init__(self) -> None:
         _validate("timing", self)
@@ -247,7 +279,7 @@ _SECTIONS: dict[str, type] = {"cartpole": CartPoleParams, "motor": MotorParams,
 
 def _consistent_rod() -> RigParams:
     base = CartPoleParams()
-    rod = replace(base, I=base.m * (2.0 * base.L) ** 2 / 12.0)  # SPEC §7
+    rod = replace(base, I=base.m * (2.0 * base.L) ** 2 / 12.0)  # docs/thesis.md, the rod
     return RigParams(cartpole=rod)
 
 
@@ -291,14 +323,14 @@ def params_from_mapping(data: Mapping[str, Any], *, base: RigParams | None = Non
     if name is not None and not isinstance(name, str):
         raise ParameterError(f"preset must be a string, got {name!r}")
     if base is None:
-        base = preset(name or "thesis")
+        base = preset("thesis" if name is None else name)
     updates: dict[str, Any] = {}
     for section, values in data.items():
         if section not in _SECTIONS:
             raise ParameterError(
                 f"unknown section [{section}]; expected one of {', '.join(_SECTIONS)} or preset")
         if not isinstance(values, Mapping):
-            raise ParameterError(f"{section} must be a table of values, got {values!r}")
+            raise ParameterError(f"{section} must be a table of values, got {shown(values)}")
         current = getattr(base, section)
         known = {f.name for f in fields(current)}
         for key in values:
@@ -306,10 +338,20 @@ def params_from_mapping(data: Mapping[str, Any], *, base: RigParams | None = Non
                 raise ParameterError(
                     f"unknown key {section}.{key}; expected one of {', '.join(sorted(known))}")
         kinds = {f.name: f.metadata["kind"] for f in fields(current)}
-        values = {k: float(v) if kinds[k] is float and type(v) is int else v
+        values = {k: _as_float(f"{section}.{k}", v) if kinds[k] is float else v
                   for k, v in values.items()}
         updates[section] = replace(current, **values)
     return replace(base, **updates)
+
+
+def _as_float(key: str, value: Any) -> Any:
+    """An int given for a float field, as a float; a too large one is out of range."""
+    if type(value) is not int:
+        return value
+    try:
+        return float(value)
+    except OverflowError:
+        raise ParameterError(f"{key} must be a number below 1e308, got {shown(value)}") from None
 
 
 def load_toml(path: str | Path, build: Any, *, what: str,
@@ -320,10 +362,7 @@ def load_toml(path: str | Path, build: Any, *, what: str,
     bad TOML, and whatever ``build`` rejects all become one line that starts with the path.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise error(f"{path}: cannot read {what} ({exc.strerror})") from None
+    text = read_text(path, what=what, error=error)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -334,32 +373,101 @@ def load_toml(path: str | Path, build: Any, *, what: str,
         raise error(f"{path}: {exc}") from None
 
 
-def load_params(path: str | Path) -> RigParams:
+def load_params_file(path: str | Path, *, preset_name: str | None = None,
+                     asked_by: str = "the preset asked for") -> tuple[RigParams, str]:
+    """Load a TOML parameter file over a preset; return the parameters and that preset.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file; its keys override the preset.
+    preset_name : str, optional
+        The preset under the file (e.g. the command line's ``--preset``). A file with
+        its own ``preset = "..."`` must name the same one; without either, ``thesis``.
+    asked_by : str
+        How the messages name ``preset_name``'s origin (``"--preset"``).
+
+    Raises
+    ------
+    ParameterError
+        Missing file, not UTF-8, TOML syntax, unknown key, bad value, or two different
+        presets: one line that starts with the file name.
+    """
+    chosen: list[str] = []
+
+    def build(data: Mapping[str, Any]) -> RigParams:
+        own = data.get("preset")
+        if preset_name is not None:
+            preset(preset_name)                  # an unknown name is the caller's error
+            if isinstance(own, str) and own != preset_name:
+                raise ParameterError(f"the file's preset = {own!r} differs from {asked_by} "
+                                     f"{preset_name!r}; keep one of them")
+            data = {**data, "preset": preset_name}
+        params = params_from_mapping(data)
+        chosen.append(data.get("preset") or "thesis")
+        return params
+
+    params: RigParams = load_toml(path, build, what="parameter file")
+    return params, chosen[0]
+
+
+def load_params(path: str | Path, *, preset_name: str | None = None) -> RigParams:
     """Load a TOML parameter file; what it leaves out comes from its preset.
 
-    Errors (missing file, TOML syntax, unknown key, bad value) raise :class:`ParameterError`
-    with a one-line message that starts with the file name.
+    Errors (missing file, not UTF-8, TOML syntax, unknown key, bad value) raise
+    :class:`ParameterError` with a one-line message that starts with the file name; see
+    :func:`load_params_file` for ``preset_name``.
     """
-    params: RigParams = load_toml(path, params_from_mapping, what="parameter file")
-    return params
+    return load_params_file(path, preset_name=preset_name)[0]
 
 
-def fields_of(params: RigParams) -> list[FieldInfo]:
-    """Every parameter with its section, value, unit, meaning and rule."""
+def _meaning(doc: str) -> str:
+    """A field's meaning without the trailing ``(...)`` that says where its default is from."""
+    if not doc.endswith(")"):
+        return doc
+    depth = 0
+    for i in range(len(doc) - 1, -1, -1):
+        depth += {")": 1, "(": -1}.get(doc[i], 0)
+        if depth == 0:
+            return doc[:i].rstrip()
+    return doc
+
+
+def fields_of(params: RigParams, *, base: str = "thesis",
+              source: str | None = None) -> list[FieldInfo]:
+    """Every parameter with its section, value, unit, meaning and rule.
+
+    A field's meaning ends, in brackets, with where its default (the thesis' value) comes
+    from; that only holds for the default. A value that is not the default is described
+    by its meaning and, in brackets, ``preset BASE`` when it is the value of the preset
+    ``base``, else ``from SOURCE`` when a ``source`` (e.g. the parameter file) is given.
+    """
+    under = preset(base)
     out = []
     for section, sec in params.sections():
         for f in fields(sec):
-            out.append(FieldInfo(section, f.name, getattr(sec, f.name), f.metadata["unit"],
-                                 f.metadata["doc"], _rule(f.metadata)))
+            value = getattr(sec, f.name)
+            doc = f.metadata["doc"]
+            if value != f.default:
+                origin = (f"preset {base}" if value == getattr(getattr(under, section), f.name)
+                          else f"from {source}" if source else "")
+                doc = _meaning(doc) + (f" ({origin})" if origin else "")
+            out.append(FieldInfo(section, f.name, value, f.metadata["unit"], doc,
+                                 _rule(f.metadata)))
     return out
 
 
-def to_toml(params: RigParams, *, title: str = "pendolo parameters") -> str:
-    """A complete TOML file for ``params``, with the unit and meaning of each value."""
+def to_toml(params: RigParams, *, title: str = "pendolo parameters", base: str = "thesis",
+            source: str | None = None) -> str:
+    """A complete TOML file for ``params``, with the unit and meaning of each value.
+
+    ``base`` and ``source`` describe where values that are not the thesis' come from
+    (:func:`fields_of`).
+    """
     lines = [f"# {title}", "# Every key is optional when loaded with --params: "
              "missing ones come from the preset.", ""]
     current = None
-    for info in fields_of(params):
+    for info in fields_of(params, base=base, source=source):
         if info.section != current:
             if current is not None:
                 lines.append("")

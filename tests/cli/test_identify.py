@@ -1,6 +1,7 @@
 """``pendolo identify``: fits of logged runs, demo logs, one-line errors."""
 
 import json
+import re
 
 import pytest
 
@@ -193,3 +194,54 @@ def test_help_lists_the_methods(capsys):
     out = capsys.readouterr().out
     for method in ("motor", "friction", "rig", "demo-log"):
         assert method in out
+
+
+@pytest.fixture(scope="module")
+def dry_log(tmp_path_factory):
+    """A demo rig log with 0.1 N of the cart's dry friction, 1 tick of jitter."""
+    import contextlib
+    import io
+
+    d = tmp_path_factory.mktemp("dry")
+    (d / "dry.toml").write_text(TRUE_TOML.replace("b = 0.25\n", "b = 0.25\nF_c = 0.1\n"))
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(["identify", "--params", str(d / "dry.toml"), "demo-log", "rig",
+                     "--noise", "1", "-o", str(d / "dry.csv")]) == 0
+    return d / "dry.csv"
+
+
+def test_rig_warns_in_text_and_json_when_the_model_misses_dry_friction(dry_log, capsys):
+    assert main(["identify", "rig", "--csv", str(dry_log)]) == 0      # a warning, not an error
+    out = capsys.readouterr().out
+    assert "\n  warning: the model does not explain the log: x_ticks residual RMS" in out
+    assert "--fit ...,F_c" in out
+    assert "noise + quantisation explain: x " in out and "count offsets: x " in out
+    doc = run_json(["identify", "rig", "--csv", str(dry_log)], capsys)
+    assert any("does not explain the log" in w for w in doc["warnings"])
+    assert doc["fitted"] == ["R_a", "b", "V_max", "offset"]
+
+
+def test_rig_fit_option_adds_dry_friction(dry_log, capsys):
+    doc = run_json(["identify", "rig", "--csv", str(dry_log), "--fit",
+                    "R_a,b,V_max,F_c,offset"], capsys)
+    est = doc["estimates"]
+    # pendolo's own model made this log, 1 tick of jitter: b and F_c within 1 %
+    assert est["F_c"]["value"] == pytest.approx(0.1, rel=1e-2) and est["F_c"]["unit"] == "N"
+    assert est["b"]["value"] == pytest.approx(0.25, rel=1e-2)
+    assert doc["warnings"] == [] and "F_c" not in doc["assumed"]
+    assert main(["identify", "rig", "--csv", str(dry_log), "--fit", "R_a,b,V_max,F_c"]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"\n  F_c +0\.\d+ +N +\+- ", out)              # the fitted row
+    assert "(initial rest)" in out and "warning" not in out
+
+
+@pytest.mark.parametrize(("options", "parts"), [
+    (["--fit", "R_a,friction"], ["--fit must list names from R_a, b, V_max, F_c, v_c, "
+                                 "dead_band, offset, got 'friction' in 'R_a,friction'"]),
+    (["--fit", "offset"], ["--fit must name at least one of"]),
+    (["--fit", "R_a,b,V_max", "--known-b", "0.1"], ["--fit must not list b when b is given"]),
+])
+def test_bad_fit_option_is_one_line_exit_2(options, parts, logs, capsys):
+    line = error_line(["identify", "rig", "--csv", str(logs / "rig.csv"), *options], capsys)
+    for part in parts:
+        assert part in line

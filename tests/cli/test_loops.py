@@ -29,8 +29,8 @@ def close(poles, expected, rel):
 
 
 def test_inner_loop_with_the_thesis_PI(theory):
-    # the done-when: stable, one ccw encirclement, one open-loop RHP pole, poles
-    # within 3 % of -10.58, -6.04 +- 67.3j (SPEC §6)
+    # ch. 15: stable, one ccw encirclement, one open-loop RHP pole, poles
+    # within 3 % of -10.58, -6.04 +- 67.3j (docs/thesis.md)
     inner = theory["inner"]
     assert inner["stable"] is True and inner["encirclements"] == 1
     assert inner["open_loop_rhp_poles"] == 1 and inner["closed_loop_rhp_poles"] == 0

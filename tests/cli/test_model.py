@@ -1,4 +1,4 @@
-"""``pendolo model``: the JSON document of issue 2 against SPEC §3 (thesis ch. 6, 12)."""
+"""``pendolo model``: the JSON document against docs/thesis.md (thesis ch. 6, 12)."""
 
 import json
 
@@ -24,7 +24,7 @@ def cplx(pairs):
 
 
 def test_derived(doc):
-    assert doc["derived"]["q"] == pytest.approx(5.4277e-3, rel=1e-4)  # SPEC §3
+    assert doc["derived"]["q"] == pytest.approx(5.4277e-3, rel=1e-4)  # thesis ch. 12
     assert doc["derived"]["J"] == pytest.approx(9.175e-3, rel=1e-4)
     assert doc["params"]["cartpole"]["M"] == 0.564
 
@@ -43,7 +43,7 @@ def test_transfer_functions(doc):
 
 def test_poles_and_linear(doc):
     poles = np.sort(cplx(doc["poles"]["open_loop"]).real)
-    assert np.allclose(poles, [-5.7985, -0.14835, 5.7779], rtol=1e-4)   # SPEC §3
+    assert np.allclose(poles, [-5.7985, -0.14835, 5.7779], rtol=1e-4)   # docs/thesis.md
     assert np.array(doc["linear"]["A"]).shape == (4, 4)
     assert np.array(doc["linear"]["B"]).shape == (4, 1)
     assert np.array(doc["linear"]["C"]).shape == (2, 4)
@@ -87,9 +87,9 @@ def test_rig_transfer_functions(capsys):
     rig = json.loads(capsys.readouterr().out)["rig_tf"]
     L = rig["phi_ticks_over_pwm"]
     poles = np.sort(cplx(L["poles"]).real)
-    # SPEC §5 (thesis ch. 13): L_Phi = 27718 s / ((s + 22.85)(s + 5.308)(s - 5.498))
+    # thesis ch. 15: L_Phi = 27718 s / ((s + 22.85)(s + 5.308)(s - 5.498))
     assert np.allclose(poles, [-22.85, -5.308, 5.498], rtol=5e-3)
-    assert L["gain"] == pytest.approx(27718, rel=0.03)   # 28291 with V_max = 24 V (SPEC §6)
+    assert L["gain"] == pytest.approx(27718, rel=0.03)   # 28291 with V_max = 24 V (docs/thesis.md)
     X = rig["x_ticks_over_pwm"]
     assert np.allclose(np.sort(cplx(X["zeros"]).real), [-5.42, 5.42], rtol=1e-3)
     for entry in (L, X):

@@ -24,7 +24,7 @@ def doc():
 
 
 def test_rod_ends_hanging_and_cart_moves_7_5_cm(doc):
-    # SPEC §5, thesis ch. 12: "si sposta di circa 7,5 cm"; the rod ends pi from upright
+    # thesis ch. 12: "si sposta di circa 7,5 cm"; the rod ends pi from upright
     assert abs(abs(doc["final_phi_deg"]) - 180.0) < 1.0
     assert doc["cart_displacement_m"] == pytest.approx(0.075, abs=0.005)
     # exact limit: P / (b + K^2 tau_m^2 / (r^2 R_a)) = 7.461 cm; still swinging at 60 s

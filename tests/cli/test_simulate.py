@@ -44,7 +44,7 @@ def test_files_and_text(tmp_path, capsys):
      (["--scenario", "spin"], "scenario"),
      (["--gains", "nope"], "nope"),
      (["--noise", "-1"], "--noise"),
-     (["--ts", "5"], "T_s")],
+     (["--ts", "5"], "--ts")],
 )
 def test_bad_input_is_one_line_exit_2(argv, key, capsys, tmp_path):
     png = tmp_path / "never.png"
@@ -70,7 +70,7 @@ def test_plot_shows_what_it_says():
 
 
 def test_tuned_gains_keep_the_promise(capsys):
-    # issue 5 "Done when": phi_settle_s <= 1.0, x_settle_s <= 10, no limit switch or fall
+    # the thesis' promise (ch. 15): phi_settle_s <= 1.0, x_settle_s <= 10, no limit switch or fall
     assert main(["simulate", "--gains", "tuned", "--scenario", "tap", "--duration", "11",
                  "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)

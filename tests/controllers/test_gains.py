@@ -26,7 +26,7 @@ from pendolo.params import RigParams, SensorParams, TimingParams
 
 
 def test_presets_are_the_thesis_numbers() -> None:
-    # SPEC §5; thesis ch. 15 (tuner) and ch. 18 table
+    # thesis ch. 15 (tuner) and ch. 18 table
     theory, practical = gain_preset("theory"), gain_preset("practical")
     assert (theory.kp_phi, theory.ki_phi, theory.kd_phi) == (0.167, 1.73, 0.0)
     assert (theory.kp_x, theory.ki_x, theory.kd_x) == (-0.00014, 0.0, -0.00047)
@@ -74,7 +74,10 @@ def test_a_file_over_a_preset(tmp_path: Path) -> None:
      "scaling must be one of continuous, per-sample, berk, got 'tustin'"),
     ('preset = "theory"\nduty_limit = 1.5\n', "duty_limit must be > 0 and <= 1, got 1.5"),
     ('preset = "theory"\nphi_setpoint_limit_ticks = 0\n',
-     "phi_setpoint_limit_ticks must be > 0 ticks, got 0.0"),
+     "phi_setpoint_limit_ticks must be > 0 ticks and <= 1e+07 ticks, got 0.0"),
+    ('preset = "theory"\nkp_phi = 1e308\n', "kp_phi must be >= -10000 and <= 10000, got 1e+308"),
+    ('preset = "theory"\nkd_x = -1' + "0" * 400 + '\n', "kd_x must be a finite number, got -1000"),
+    ('preset = "theory"\nki_phi = 10001\n', "ki_phi must be >= -10000 and <= 10000, got 10001"),
     ('preset = 3\n', "preset must be a string, got 3"),
     ('preset = "best"\n', "gain preset must be one of theory, practical, tuned, got 'best'"),
     ("kp_phi = 0.1\n", "missing key ki_phi: a gain file without a preset needs all of"),
@@ -93,6 +96,18 @@ def test_bad_files_give_one_line_messages_with_the_path(tmp_path: Path, text: st
     assert str(info.value).startswith(f"{path}: ")
     assert message in str(info.value)
     assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize(("raw", "message"), [
+    (b"preset = 'theory' # caf\xe9\n", "not UTF-8 text (byte 0xe9 at offset 23)"),
+    (b"\x89PNG\r\n\x1a\n\x00", "not UTF-8 text (byte 0x89 at offset 0)"),
+])
+def test_files_that_are_not_utf8(tmp_path: Path, raw: bytes, message: str) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_bytes(raw)
+    with pytest.raises(InputError) as info:
+        load_gains(path)
+    assert str(info.value) == f"{path}: {message}"
 
 
 def test_missing_file(tmp_path: Path) -> None:

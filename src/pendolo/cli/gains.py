@@ -1,4 +1,4 @@
-"""``pendolo gains``: the gain presets, and which reading of them the thesis meant (SPEC §6)."""
+"""``pendolo gains``: the gain presets, and which reading of them the thesis meant."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ from typing import Any
 from pendolo.cli._common import add_json, load, print_json
 
 NAME = "gains"
-HELP = ("the gain presets; --investigate: which PID reading and sample period make the "
+HELP = ("the gain presets (theory, practical: the thesis'; tuned: pendolo tune's, for "
+        "--gains tuned); --investigate: which PID reading and sample period make the "
         "thesis' gains behave as claimed")
 ORDER = 55
 
@@ -40,7 +41,8 @@ def _presets_text(presets: dict[str, Any]) -> str:
     for name, g in presets.items():
         out.append(f"  {name}: scaling {g['scaling']}, PID_X output clamp "
                    f"+-{g['phi_setpoint_limit_ticks']:g} ticks, duty clamp +-{g['duty_limit']:g}")
-    out.append("(`pendolo gains --investigate` reads theory and practical under every scaling)")
+    out.append("(--gains PRESET in simulate, animate and loops; `pendolo gains --investigate` "
+               "reads theory and practical under every scaling)")
     return "\n".join(out)
 
 

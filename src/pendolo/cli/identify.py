@@ -13,8 +13,9 @@ import math
 import sys
 from typing import Any
 
-from pendolo.cli._common import add_json, check_png, load, print_json, write_atomic
+from pendolo.cli._common import PNG, add_json, load_info, outputs, print_json
 from pendolo.errors import InputError
+from pendolo.io import check_input_file
 
 NAME = "identify"
 HELP = "identify K, the cart's friction b, and R_a, b, V_max from logged runs (CSV)"
@@ -23,6 +24,7 @@ ORDER = 60
 KINDS = ("motor", "friction", "rig")
 MAX_VOLTAGE = 1e4
 MAX_NOISE = 100.0
+MAX_SEED = 2**32
 
 
 def _params_option(parser: argparse.ArgumentParser) -> None:
@@ -67,13 +69,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p = sub.add_parser("rig", help="R_a, b and V_max from an open-loop run",
                        description="R_a, b and V_max by least squares on the simulated rig, "
                                    "from an open-loop run that starts at rest with the rod "
-                                   "hanging. Columns: t [s], duty, x_ticks, phi_ticks, "
-                                   "bridge (brake or coast).")
+                                   "hanging (with --fit also the cart's dry friction F_c and "
+                                   "the bridge's dead band). The counts' offsets are "
+                                   "estimated; a residual far above the counts' noise is "
+                                   "reported as a warning. Columns: t [s], duty, x_ticks, "
+                                   "phi_ticks, bridge (brake or coast).")
     _csv_option(p)
     p.add_argument("--known-b", type=float, metavar="B",
                    help="cart friction b [N s/m] known (identify friction): fit R_a, V_max "
                         "only; needed when the log has no coast rows")
-    p.add_argument("--plot", metavar="FILE.png",
+    p.add_argument("--fit", metavar="LIST", default=None,
+                   help="what to fit, comma-separated from R_a, b, V_max, F_c (dry friction), "
+                        "v_c, dead_band, offset (the counts' zeros; left out, the mean over "
+                        "the initial rest); default R_a,b,V_max,offset (without b with "
+                        "--known-b)")
+    p.add_argument("--plot", metavar="F.png",
                    help="draw logged and simulated ticks into a PNG file")
     _params_option(p)
     add_json(p)
@@ -81,11 +91,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                        description="Write a log of one kind, simulated with the parameters "
                                    "of --params (the true values), with quantised encoders.")
     p.add_argument("kind", choices=KINDS, help="which log: motor, friction or rig")
-    p.add_argument("-o", "--output", metavar="FILE",
+    p.add_argument("-o", "--output", metavar="F.csv",
                    help="CSV file to write (default: standard output)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="seed of the noise, 0 <= N < 2**32 (default 0)")
     p.add_argument("--noise", type=float, default=0.0, metavar="TICKS",
-                   help="encoder edge jitter [ticks] for friction and rig logs (default 0)")
+                   help=f"encoder edge jitter [ticks] for friction and rig logs, 0 to "
+                        f"{MAX_NOISE:g} (default 0)")
     _params_option(p)
     add_json(p)
 
@@ -110,12 +122,15 @@ def _check(args: argparse.Namespace) -> None:
         if args.voltage == 0.0:
             raise InputError("--voltage must not be 0 V, got 0.0")
     if args.method == "rig":
-        _finite("--known-b", args.known_b, lo=0.0, hi=1e4, unit="N s/m")
-        check_png("--plot", args.plot)
+        _finite("--known-b", args.known_b, lo=0.0, hi=100.0, unit="N s/m")
+        if args.fit is not None:
+            from pendolo.identify.rig import parse_fit
+
+            parse_fit(args.fit, known_b=args.known_b)
     if args.method == "demo-log":
         _finite("--noise", args.noise, lo=0.0, hi=MAX_NOISE, unit="ticks")
-        if args.seed < 0:
-            raise InputError(f"--seed must be >= 0, got {args.seed!r}")
+        if not 0 <= args.seed < MAX_SEED:
+            raise InputError(f"--seed must be an integer >= 0 and < 2**32, got {args.seed!r}")
         if args.json and args.output is None:
             raise InputError("--json needs --output FILE: without it the CSV goes to "
                              "standard output")
@@ -178,6 +193,13 @@ def format_rig(s: dict[str, Any]) -> str:
     lines.append(f"  residual RMS: x {res['x']:.3g} ticks, phi {res['phi']:.3g} ticks "
                  f"({s['n_residuals']} residuals, {s['dof']} degrees of freedom, "
                  f"{s['nfev']} simulations)")
+    exp, lim = s["expected_rms_ticks"], s["residual_limit_ticks"]
+    lines.append(f"  noise + quantisation explain: x {exp['x']:.3g}, phi {exp['phi']:.3g} "
+                 f"ticks ({s['rest_rows']} rest rows); the model is doubted above x "
+                 f"{lim['x']:.3g}, phi {lim['phi']:.3g} ticks")
+    off = s["offset_ticks"]
+    lines.append(f"  count offsets: x {off['x']:.6g}, phi {off['phi']:.6g} ticks "
+                 f"({off['from']})")
     if s["correlation"]:
         lines.append("  correlations: " + ", ".join(f"{k} {v:+.3f}"
                                                     for k, v in s["correlation"].items()))
@@ -201,7 +223,8 @@ def _fit(args: argparse.Namespace, params: Any) -> tuple[dict[str, Any], Any]:
         fit = idf.coast_down(coast.t, coast.x, params, theta=coast.theta)
         summary = fit.summary()
     else:
-        fit = idf.fit_rig(idf.read_rig_log(args.csv), params, known_b=args.known_b)
+        fit = idf.fit_rig(idf.read_rig_log(args.csv), params, known_b=args.known_b,
+                          fit=args.fit)
         summary = fit.summary()
     return summary, fit
 
@@ -209,6 +232,8 @@ def _fit(args: argparse.Namespace, params: Any) -> tuple[dict[str, Any], Any]:
 def _demo(args: argparse.Namespace, params: Any, label: str) -> int:
     from pendolo.identify import demo_log
 
+    plan = outputs(args, inputs=("params",))
+    output = plan.file("-o", args.output, suffixes=(".csv",))
     try:
         log = demo_log(args.kind, params, noise=args.noise, seed=args.seed)
     except InputError:
@@ -216,10 +241,11 @@ def _demo(args: argparse.Namespace, params: Any, label: str) -> int:
     except ValueError as exc:           # e.g. these parameters send the cart to a stop
         raise InputError(f"cannot simulate a {args.kind} log with {label}: {exc}") from None
     text = log.to_csv()
-    if args.output is None:
+    if output is None:
         sys.stdout.write(text)
         return 0
-    write_atomic(args.output, text)
+    plan.add(output, text)
+    plan.commit()
     summary = {"kind": args.kind, "output": str(args.output), "rows": len(log),
                "columns": list(log.columns), "true": log.true, "params": label,
                "seed": args.seed, "noise_ticks": args.noise}
@@ -234,17 +260,21 @@ def _demo(args: argparse.Namespace, params: Any, label: str) -> int:
 
 def run(args: argparse.Namespace) -> int:
     _check(args)
-    params = load(args)                     # rejected before any CSV is read
-    label = f"parameters {args.params}" if getattr(args, "params", None) else "preset thesis"
+    loaded = load_info(args)                # rejected before any CSV is read
+    params, label = loaded.params, loaded.label
     if args.method == "demo-log":
         return _demo(args, params, label)
+    check_input_file(args.csv, what="CSV file", option="--csv")  # no device, no huge file
+    plan = outputs(args, inputs=("params", "csv"))
+    plot = plan.file("--plot", args.plot, suffixes=PNG) if args.method == "rig" else None
     summary, fit = _fit(args, params)
     summary = {**summary, "csv": str(args.csv), "params": label}
-    if args.method == "rig" and args.plot is not None:
+    if plot is not None:
         from pendolo.viz.plots import render_png
 
-        write_atomic(args.plot, render_png(fit))
-        summary["plot"] = str(args.plot)
+        plan.add(plot, render_png(fit))
+        plan.commit()
+        summary["plot"] = str(plot)
     if args.json:
         print_json(summary)
         return 0

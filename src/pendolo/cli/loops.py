@@ -3,11 +3,19 @@
 from __future__ import annotations
 
 import argparse
-import math
 from typing import Any
 
-from pendolo.cli._common import add_json, check_png, load, print_json, write_atomic
-from pendolo.errors import InputError
+from pendolo.cli._common import (
+    PNG,
+    add_gains,
+    add_json,
+    check_number,
+    load,
+    load_gains_option,
+    outputs,
+    print_json,
+)
+from pendolo.params import T_S_MAX, T_S_MIN
 
 NAME = "loops"
 HELP = "loop functions of the double PID loop: Nyquist counts, verdicts, margins, poles"
@@ -17,33 +25,25 @@ SCALINGS = ("continuous", "per-sample", "berk")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--gains", default="theory", metavar="theory|practical|FILE",
-                        help="gain preset or TOML gain file (default: theory)")
+    add_gains(parser)
     parser.add_argument("--scaling", choices=SCALINGS, default=None,
                         help="override the gain set's reading of Ki and Kd (docs/tuning.md)")
     parser.add_argument("--discrete", action="store_true",
                         help="loops in z: the ZOH plant and the firmware's difference "
                              "equations at T_s")
     parser.add_argument("--ts", type=float, default=None, metavar="S",
-                        help="sample period [s] (default: the parameters' T_s, 0.005); "
-                             "also what per-sample and berk gains are read with")
+                        help=f"sample period [s], {T_S_MIN:g} to {T_S_MAX:g} (default: the "
+                             "parameters' T_s, 0.005); also what per-sample and berk gains "
+                             "are read with")
     add_json(parser)
     parser.add_argument("--plot", metavar="F.png",
                         help="draw the Nyquist curves: P alone, the inner loop, the outer")
 
 
-def _check(args: argparse.Namespace) -> None:
-    if args.ts is not None and not (math.isfinite(args.ts) and 0.0 < args.ts <= 1.0):
-        raise InputError(f"--ts must be > 0 s and <= 1 s, got {args.ts!r}")
-    check_png("--plot", args.plot)
-
-
 def _gains(args: argparse.Namespace) -> Any:
     from dataclasses import replace
 
-    from pendolo.controllers.gains import load_gains
-
-    gains = load_gains(args.gains)
+    gains = load_gains_option(args.gains)
     return replace(gains, scaling=args.scaling) if args.scaling else gains
 
 
@@ -150,21 +150,24 @@ def document(loops: Any, reports: dict[str, Any]) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     params = load(args)
-    _check(args)
+    check_number("--ts", args.ts, lo=T_S_MIN, hi=T_S_MAX, unit="s")
     gains = _gains(args)
+    plan = outputs(args)
+    plot = plan.file("--plot", args.plot, suffixes=PNG)
     from pendolo.design.loops import cascade_loops
     from pendolo.design.nyquist import loop_reports
 
     loops = cascade_loops(params, gains, discrete=args.discrete, T_s=args.ts)
     reports = loop_reports(loops)
-    if args.plot:
+    if plot is not None:
         from pendolo.viz.nyquist import plot_loops
         from pendolo.viz.plots import figure_png
 
         kind = "discrete" if loops.discrete else "continuous"
         fig, _ = plot_loops(reports, suptitle=f"Nyquist, gains {args.gains}, scaling "
                                               f"{gains.scaling}, {kind}")
-        write_atomic(args.plot, figure_png(fig))
+        plan.add(plot, figure_png(fig))
+        plan.commit()
     if args.json:
         print_json(document(loops, reports))
         return 0

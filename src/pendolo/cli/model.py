@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from pendolo.cli._common import add_json, load, params_lines, print_json
+from pendolo.cli._common import add_json, load_info, params_lines, print_json
 
 NAME = "model"
 HELP = "the cart-pendulum model: equilibria, stability, linearisation, transfer functions"
@@ -53,11 +53,14 @@ def _matrix(name: str, M: Any) -> list[str]:
     return [f"  {head} [{row} ]" for head, row in zip(heads, rows, strict=True)]
 
 
-def format_text(summary: dict[str, Any]) -> str:
-    """The summary as the text the command prints."""
+def format_text(summary: dict[str, Any], *, base: str = "thesis",
+                source: str | None = None) -> str:
+    """The summary as the text the command prints; ``base`` and ``source`` say where
+    parameters that are not the thesis' come from (:func:`pendolo.params.fields_of`)."""
     from pendolo.params import params_from_mapping
 
-    out = ["Parameters", *params_lines(params_from_mapping(summary["params"]))]
+    params = params_from_mapping(summary["params"])
+    out = ["Parameters", *params_lines(params, base=base, source=source)]
     d = summary["derived"]
     out += ["", "Derived",
             f"  J = I + m L^2          {d['J']:.6g} kg m^2",
@@ -98,9 +101,10 @@ def format_text(summary: dict[str, Any]) -> str:
 def run(args: argparse.Namespace) -> int:
     from pendolo.analysis.summary import model_summary
 
-    summary = model_summary(load(args), rig=args.rig)
+    loaded = load_info(args)
+    summary = model_summary(loaded.params, rig=args.rig)
     if args.json:
         print_json(summary)
     else:
-        print(format_text(summary))
+        print(format_text(summary, base=loaded.preset, source=loaded.source))
     return 0

@@ -6,7 +6,7 @@ import argparse
 import math
 from typing import Any
 
-from pendolo.cli._common import add_json, check_png, load, print_json, write_atomic
+from pendolo.cli._common import PNG, add_json, load_info, outputs, print_json
 from pendolo.errors import InputError
 
 NAME = "openloop"
@@ -28,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "model; default) or coast (bridge disabled)")
     parser.add_argument("--no-end-stops", dest="end_stops", action="store_false",
                         help="let the cart run past the rail ends")
-    parser.add_argument("--plot", metavar="FILE.png",
+    parser.add_argument("--plot", metavar="F.png",
                         help="draw phi and x against time into a PNG file")
     add_json(parser)
 
@@ -42,7 +42,6 @@ def _check(args: argparse.Namespace) -> None:
     if not (math.isfinite(j) and abs(j) <= MAX_IMPULSE):
         raise InputError(f"--impulse must be >= {-MAX_IMPULSE:g} N s and <= "
                          f"{MAX_IMPULSE:g} N s, got {j!r}")
-    check_png("--plot", args.plot)
 
 
 def format_text(summary: dict[str, Any], x_stop: float) -> str:
@@ -67,16 +66,19 @@ def run(args: argparse.Namespace) -> int:
     from pendolo.experiments import open_loop_tap
 
     _check(args)
-    params = load(args)
-    label = f"parameters {args.params}" if args.params else "preset thesis"
+    loaded = load_info(args)
+    params = loaded.params
+    plan = outputs(args)
+    plot = plan.file("--plot", args.plot, suffixes=PNG)
     result = open_loop_tap(params, duration=args.duration, impulse=args.impulse,
-                           bridge=args.bridge, end_stops=args.end_stops, label=label)
+                           bridge=args.bridge, end_stops=args.end_stops, label=loaded.label)
     summary = result.summary()
-    if args.plot is not None:
+    if plot is not None:
         from pendolo.viz.plots import render_png
 
-        write_atomic(args.plot, render_png(result))
-        summary["plot"] = str(args.plot)
+        plan.add(plot, render_png(result))
+        plan.commit()
+        summary["plot"] = str(plot)
     if args.json:
         print_json(summary)
         return 0

@@ -5,36 +5,51 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from pendolo.cli._common import add_json, check_png, load, print_json, write_atomic
-from pendolo.errors import InputError
+from pendolo.cli._common import (
+    PNG,
+    add_gains,
+    add_json,
+    add_scenario,
+    load,
+    load_gains_option,
+    outputs,
+    print_json,
+    scenario_option,
+    thesis_gains_note,
+)
+from pendolo.params import T_S_MAX, T_S_MIN
 
 NAME = "simulate"
 HELP = "run the controller in the loop with the rig (sampled data, quantised encoders)"
 ORDER = 40
 
 SCALINGS = ("continuous", "per-sample", "berk")
+SIM_NAMES = {"T_s": "--ts", "duration": "--duration", "seed": "--seed", "noise": "--noise"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--controller", choices=["cascade"], default="cascade",
                         help="the controller: the thesis' double PID loop (default)")
-    parser.add_argument("--gains", default="theory", metavar="theory|practical|FILE",
-                        help="gain preset or TOML gain file (default: theory)")
+    add_gains(parser)
     parser.add_argument("--scaling", choices=SCALINGS, default=None,
                         help="override the gain set's reading of Ki and Kd (see docs)")
-    parser.add_argument("--scenario", default="tap", metavar="tap[:NS]|tilt:DEG|pulse:N:S|start",
-                        help="what happens when the rod is let go (default: tap, 1 N s)")
+    add_scenario(parser)
     parser.add_argument("--duration", type=float, default=10.0, metavar="S",
-                        help="simulated time after the release [s] (default 10)")
+                        help="simulated time after the release [s], >= T_s and at most 2e6 "
+                             "samples (about 0.9 GB); the run ends at the last sample within "
+                             "it (default 10)")
     parser.add_argument("--ts", type=float, default=None, metavar="S",
-                        help="sample period [s] (default: the parameters' T_s, 0.005)")
+                        help=f"sample period [s], {T_S_MIN:g} to {T_S_MAX:g} (default: the "
+                             "parameters' T_s, 0.005)")
     parser.add_argument("--noise", type=float, default=0.0, metavar="TICKS",
-                        help="encoder edge jitter, standard deviation [ticks] (default 0)")
+                        help="encoder edge jitter, standard deviation [ticks], 0 to 100 "
+                             "(default 0)")
     parser.add_argument("--delay", action="store_true",
                         help="apply each duty one sample late (computation delay)")
     parser.add_argument("--ideal-sensing", action="store_true",
                         help="exact, unquantised ticks instead of whole counts")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the encoder noise")
+    parser.add_argument("--seed", type=int, default=0, metavar="N",
+                        help="seed of the encoder noise, 0 <= N < 2**32 (default 0)")
     add_json(parser)
     parser.add_argument("--csv", metavar="F.csv", help="write the time series as CSV")
     parser.add_argument("--plot", metavar="F.png", help="draw phi, x, setpoint and duty")
@@ -43,39 +58,42 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _gains(args: argparse.Namespace) -> Any:
     from dataclasses import replace
 
-    from pendolo.controllers.gains import load_gains
-
-    gains = load_gains(args.gains)
+    gains = load_gains_option(args.gains)
     return replace(gains, scaling=args.scaling) if args.scaling else gains
 
 
 def run(args: argparse.Namespace) -> int:
     params = load(args)
-    if args.noise < 0 or args.noise != args.noise:
-        raise InputError(f"--noise must be >= 0 ticks, got {args.noise!r}")
-    check_png("--plot", args.plot)
-    gains = _gains(args)
     from pendolo.sim import simulate
+    from pendolo.sim.engine import check_run
 
+    check_run(T_s=params.timing.T_s if args.ts is None else args.ts, duration=args.duration,
+              seed=args.seed, noise=args.noise, names=SIM_NAMES)
+    scenario_option(args.scenario)
+    gains = _gains(args)
+    plan = outputs(args)
+    csv = plan.file("--csv", args.csv, suffixes=(".csv",))
+    png = plan.file("--plot", args.plot, suffixes=PNG)
     traj = simulate(params, gains=gains, scenario=args.scenario, duration=args.duration,
                     T_s=args.ts, noise=args.noise, delay=args.delay,
                     ideal_sensing=args.ideal_sensing, seed=args.seed)
     traj.meta["gains"] = args.gains + (f" ({args.scaling})" if args.scaling else "")
-    outputs: list[tuple[str, bytes | str]] = []
-    if args.csv:
-        outputs.append((args.csv, traj.to_csv()))
-    if args.plot:
+    if csv is not None:
+        plan.add(csv, traj.to_csv())
+    if png is not None:
         from pendolo.viz.plots import figure_png, plot_trajectory
 
         fig, _ = plot_trajectory(traj)
-        outputs.append((args.plot, figure_png(fig)))
-    for path, data in outputs:
-        write_atomic(path, data)
+        plan.add(png, figure_png(fig))
+    written = plan.commit()
+    note = thesis_gains_note(args.gains, traj.meta["final_mode"])
     doc = {"metrics": traj.metrics().as_dict(),
            "events": [e.as_dict() for e in traj.events],
            "final_mode": traj.meta["final_mode"], "fault_reason": traj.meta["fault_reason"],
            "gains": gains.to_dict(), "scenario": traj.meta["scenario"], "T_s": traj.meta["T_s"],
            "duration_s": traj.meta["duration"], "release_t": traj.disturbance_t}
+    if note:
+        doc["note"] = note
     if args.json:
         print_json(doc)
         return 0
@@ -95,9 +113,11 @@ def run(args: argparse.Namespace) -> int:
           + (f": {doc['fault_reason']}" if doc["fault_reason"] else ""))
     notable = [e for e in traj.events if e.kind != "saturation"]
     for e in notable[:12]:
-        print(f"  t = {e.t:8.3f} s  {e.kind:<12} {e.detail}")
+        print(f"  t = {e.t:8.3f} s  {e.kind:<12} {e.describe()}")
     if len(notable) > 12:
         print(f"  ... {len(notable) - 12} more events (--json lists them all)")
-    for path, _ in outputs:
+    if note:
+        print(f"note: {note}")
+    for path in written:
         print(f"wrote {path}")
     return 0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from pendolo.cli._common import add_json, load, print_json, write_atomic
+from pendolo.cli._common import add_json, load, outputs, print_json
 from pendolo.errors import InputError
 
 NAME = "tune"
@@ -14,8 +14,9 @@ ORDER = 55
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("-o", "--output", metavar="gains.toml",
-                        help="write the gains as a TOML gain file (for --gains FILE)")
+    parser.add_argument("-o", "--output", metavar="F.toml",
+                        help="write the gains as a TOML gain file (for --gains FILE); "
+                             "checked before the tuning starts")
     parser.add_argument("--max-evals", type=int, default=40, metavar="N",
                         help="Nelder-Mead evaluations after the LQR seeds (default 40)")
     add_json(parser)
@@ -25,15 +26,21 @@ def run(args: argparse.Namespace) -> int:
     params = load(args)
     if not 0 <= args.max_evals <= 10_000:
         raise InputError(f"--max-evals must be between 0 and 10000, got {args.max_evals}")
+    if params.motor.L_a != 0.0:      # the LQR seeds need the 4-state rig model
+        raise InputError(f"--params: the tuner needs motor.L_a = 0 (its LQR seeds use the "
+                         f"4-state rig model), got {params.motor.L_a!r} H")
+    plan = outputs(args)
+    output = plan.file("-o", args.output, suffixes=(".toml",))
     from pendolo.controllers.gains import to_toml
     from pendolo.design.tuning import PROMISE, tune
 
     result = tune(params, max_evals=args.max_evals, progress=None if not args.json else False)
     best = result.best
-    if args.output:
+    if output is not None:
         title = (f"pendolo tune: cost {best.cost:.4f}, "
                  f"{'meets' if best.meets else 'does NOT meet'} the promise on every rig")
-        write_atomic(args.output, to_toml(best.gains, title=title))
+        plan.add(output, to_toml(best.gains, title=title))
+        plan.commit()
     if args.json:
         doc = result.as_dict()
         doc["margins"] = _margins(params, best.gains)

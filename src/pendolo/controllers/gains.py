@@ -2,7 +2,9 @@
 
 A TOML gain file holds the keys of :class:`GainSet` at top level and an optional
 ``preset = "NAME"``; with a preset, the keys it leaves out come from that preset, without
-one the six gains are required. Example::
+one the six gains are required. Every gain is a finite number with ``|gain| <= 1e4``
+(:data:`MAX_GAIN`), ``duty_limit`` is in (0, 1] and ``phi_setpoint_limit_ticks`` in
+(0, 1e7]. Example::
 
     preset = "practical"
     kp_x = -0.002            # override one gain
@@ -13,11 +15,11 @@ Presets
 ``theory``
     The Simulink PID Tuner's gains (thesis ch. 15; ch. 18 table, "valore teorico"):
     PID_Phi Kp 0.167, Ki 1.73 (the tuner's Kd 0.003 set to 0 by the thesis); PID_X
-    Kp -0.00014, Kd -0.00047 (the tuner's Ki -1.0771e-5 set to 0). SPEC §5.
+    Kp -0.00014, Kd -0.00047 (the tuner's Ki -1.0771e-5 set to 0).
 ``practical``
     The gains the rig ran with after a month of tuning (thesis ch. 18 table, "valore
     pratico"): PID_Phi Kp 0.16, Ki 3; PID_X Kp -0.003, Kd -0.00004; the table has no Kd_Phi
-    and Ki_X, which stay 0 as in theory. SPEC §5.
+    and Ki_X, which stay 0 as in theory.
 
 ``tuned``
     The gains of ``pendolo tune`` (:mod:`pendolo.design.tuning`) for the thesis preset: a
@@ -26,7 +28,7 @@ Presets
     off by +-20 %, in the thesis' units and signs.
 
 All presets carry ``scaling = "continuous"``: the thesis never says how its integral and
-derivative gains are scaled by the sample period (SPEC §5-6), and that reading is the one
+derivative gains are scaled by the sample period (docs/thesis.md), and that reading is the one
 its continuous-time design (Simulink, Nyquist) implies. Which reading makes each set behave
 as the thesis claims is an open question for the analysis, not settled here.
 
@@ -44,25 +46,46 @@ from typing import TYPE_CHECKING, Any
 
 from pendolo.controllers.cascade import CascadeController
 from pendolo.controllers.pid import SCALINGS
-from pendolo.errors import InputError
+from pendolo.errors import InputError, shown
 from pendolo.params import load_toml
 
 if TYPE_CHECKING:
     from pendolo.params import RigParams
 
-__all__ = ["GAIN_PRESETS", "GainSet", "build_cascade", "gain_preset", "gains_from_mapping",
-           "load_gains", "to_toml"]
+__all__ = ["GAIN_PRESETS", "MAX_GAIN", "MAX_PHI_SETPOINT_LIMIT", "GainSet", "build_cascade",
+           "gain_preset", "gains_from_mapping", "load_gains", "to_toml"]
 
 _GAINS = ("kp_phi", "ki_phi", "kd_phi", "kp_x", "ki_x", "kd_x")
+
+MAX_GAIN = 1e4
+"""Largest ``|gain|`` accepted, in the gain's own unit. The thesis' gains are below 3 and
+the tuned ones below 0.04; ``kp_phi = 1`` already drives the duty to its limit at one tick
+of the rod, so 1e4 is far beyond any working loop, and keeps every product finite."""
+
+MAX_PHI_SETPOINT_LIMIT = 1e7
+"""Largest clamp of PID_X's output [ticks]: the largest encoder (sensors.ticks_per_rev)."""
 
 
 def _check_number(key: str, value: Any) -> float:
     """A finite real number (an int is accepted and made a float), else InputError."""
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InputError(f"{key} must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise InputError(f"{key} must be a finite number, got {value!r}")
-    return float(value)
+        raise InputError(f"{key} must be a number, got {shown(value)}")
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if not math.isfinite(number):
+        raise InputError(f"{key} must be a finite number, got {shown(value)}")
+    return number
+
+
+def _check_gain(key: str, value: Any) -> float:
+    """A gain: finite and ``|value| <= MAX_GAIN``."""
+    gain = _check_number(key, value)
+    if abs(gain) > MAX_GAIN:
+        raise InputError(f"{key} must be >= {-MAX_GAIN:g} and <= {MAX_GAIN:g}, "
+                         f"got {shown(value)}")
+    return gain
 
 
 @dataclass(frozen=True)
@@ -76,7 +99,7 @@ class GainSet:
         ``scaling="continuous"``.
     kp_x, ki_x, kd_x : float
         PID_X, cart ticks in, rod setpoint ticks out: Kp [1], Ki [1/s], Kd [s] with
-        ``scaling="continuous"``; negative (SPEC §5).
+        ``scaling="continuous"``; negative (thesis ch. 15).
     scaling : str
         One of :data:`pendolo.controllers.pid.SCALINGS`.
     phi_setpoint_limit_ticks : float
@@ -97,13 +120,14 @@ class GainSet:
 
     def __post_init__(self) -> None:
         for key in _GAINS:
-            object.__setattr__(self, key, _check_number(key, getattr(self, key)))
+            object.__setattr__(self, key, _check_gain(key, getattr(self, key)))
         if not isinstance(self.scaling, str) or self.scaling not in SCALINGS:
             raise InputError(f"scaling must be one of {', '.join(SCALINGS)}, "
-                             f"got {self.scaling!r}")
+                             f"got {shown(self.scaling)}")
         limit = _check_number("phi_setpoint_limit_ticks", self.phi_setpoint_limit_ticks)
-        if not limit > 0.0:
-            raise InputError(f"phi_setpoint_limit_ticks must be > 0 ticks, got {limit!r}")
+        if not 0.0 < limit <= MAX_PHI_SETPOINT_LIMIT:
+            raise InputError(f"phi_setpoint_limit_ticks must be > 0 ticks and <= "
+                             f"{MAX_PHI_SETPOINT_LIMIT:g} ticks, got {limit!r}")
         duty = _check_number("duty_limit", self.duty_limit)
         if not 0.0 < duty <= 1.0:
             raise InputError(f"duty_limit must be > 0 and <= 1, got {duty!r}")
@@ -129,10 +153,10 @@ class GainSet:
 
 
 GAIN_PRESETS: dict[str, GainSet] = {
-    # thesis ch. 15 (Simulink PID Tuner) and ch. 18 table "valore teorico"; SPEC §5
+    # thesis ch. 15 (Simulink PID Tuner) and ch. 18 table "valore teorico"
     "theory": GainSet(kp_phi=0.167, ki_phi=1.73, kd_phi=0.0,
                       kp_x=-0.00014, ki_x=0.0, kd_x=-0.00047),
-    # thesis ch. 18 table "valore pratico"; SPEC §5
+    # thesis ch. 18 table "valore pratico"
     "practical": GainSet(kp_phi=0.16, ki_phi=3.0, kd_phi=0.0,
                          kp_x=-0.003, ki_x=0.0, kd_x=-0.00004),
     # `pendolo tune` on the thesis preset (pendolo.design.tuning, docs/tuning.md), rounded
@@ -172,7 +196,7 @@ def gains_from_mapping(data: Mapping[str, Any]) -> GainSet:
     data = dict(data)
     name = data.pop("preset", None)
     if name is not None and not isinstance(name, str):
-        raise InputError(f"preset must be a string, got {name!r}")
+        raise InputError(f"preset must be a string, got {shown(name)}")
     known = [f.name for f in fields(GainSet)]
     for key in data:
         if key not in known:
@@ -209,7 +233,7 @@ def load_gains(name_or_path: str | Path) -> GainSet:
     if isinstance(name_or_path, str) and name_or_path in GAIN_PRESETS:
         return GAIN_PRESETS[name_or_path]
     path = Path(name_or_path)
-    if not path.exists() and not path.suffix:
+    if not str(name_or_path) or (not path.exists() and not path.suffix):
         raise InputError(f"gains must be a preset ({', '.join(GAIN_PRESETS)}) or a TOML file,"
                          f" got {str(name_or_path)!r}")
     gains: GainSet = load_toml(path, gains_from_mapping, what="gain file", error=InputError)
