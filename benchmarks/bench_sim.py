@@ -10,7 +10,7 @@ switches, the firmware cascade in plain Python), integrated by
 The controller is the thesis' cascade with the theory inner loop and the outer loop's
 gains set to 0: it balances the rod smoothly for the whole 15 s, every line of both PIDs
 and the supervisor runs, and the two integrators can be compared state by state (the
-thesis' own outer gains lose the rod, SPEC §6, which would leave the controller idle). Prints the
+thesis' own outer gains lose the rod, which would leave the controller idle). Prints the
 simulated-time / wall-time ratio of each and ours / peer. No assertion: machines differ.
 """
 

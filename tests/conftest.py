@@ -1,4 +1,4 @@
-"""Test-wide settings: hypothesis runs the same examples on every machine (STYLE rule 11)."""
+"""Test-wide settings: hypothesis runs the same examples on every machine (reproducible)."""
 
 from hypothesis import settings
 

@@ -1,4 +1,4 @@
-"""Equilibria and stability verdicts (thesis ch. 6, issue 2)."""
+"""Equilibria and stability verdicts (thesis ch. 6)."""
 
 import numpy as np
 import pytest
@@ -11,7 +11,7 @@ from pendolo.analysis.equilibria import (
 )
 from pendolo.params import params_from_mapping, preset
 
-W = 5.4225  # sqrt(m g L / J) [rad/s], SPEC §3
+W = 5.4225  # sqrt(m g L / J) [rad/s], docs/thesis.md
 
 
 def by_name(params):
@@ -25,7 +25,7 @@ def test_upright_unstable_both_models():
         assert getattr(up, f"linear_verdict_{model}") == "unstable"
         assert getattr(up, f"lyapunov_{model}") == "unstable"
     assert np.allclose(up.eigenvalues_reduced, [W, -W], rtol=1e-4)
-    # full model: the open-loop poles of SPEC §3 and the cart's integrator at 0
+    # full model: the open-loop poles of docs/thesis.md and the cart's integrator at 0
     assert np.allclose(np.sort(up.eigenvalues_full.real), [-5.7985, -0.14835, 0, 5.7779],
                        rtol=1e-4, atol=1e-12)
 

@@ -1,4 +1,4 @@
-"""Linearisation: analytic Jacobians, state space and transfer functions (SPEC §3, ch. 12)."""
+"""Linearisation: analytic Jacobians, state space and transfer functions (thesis ch. 6, 12)."""
 
 import numpy as np
 import pytest
@@ -18,8 +18,8 @@ from pendolo.params import params_from_mapping, preset
 P = preset().cartpole
 
 
-def spec_A_B(p):
-    """A and B of SPEC §3, typed from the page as an independent check."""
+def page_A_B(p):
+    """A and B of docs/model.md (thesis ch. 6), typed from the page as an independent check."""
     M, m, L, J, g, b, eta = p.M, p.m, p.L, p.J, p.g, p.b, p.eta
     q = (M + m) * J - m**2 * L**2
     A = [[0, 1, 0, 0],
@@ -31,10 +31,10 @@ def spec_A_B(p):
 
 
 @pytest.mark.parametrize("eta", [0.0, 0.004])
-def test_upright_jacobian_matches_spec(eta):
+def test_upright_jacobian_matches_the_page(eta):
     p = CartPoleParams(eta=eta)
     A, B = jacobians([0.0, 0.0, np.pi, 0.0], 0.0, p)
-    A_ref, B_ref = spec_A_B(p)
+    A_ref, B_ref = page_A_B(p)
     assert np.allclose(A, A_ref, rtol=1e-12, atol=1e-14)
     assert np.allclose(B, B_ref, rtol=1e-12, atol=1e-14)
 
@@ -73,24 +73,24 @@ def test_state_space_named():
         linearize(preset(), "left")
 
 
-def test_transfer_functions_match_spec():
+def test_transfer_functions_match_the_thesis():
     tfs = transfer_functions(preset())
     num, den = monic(tfs["phi_over_force"])
-    # SPEC §3 (ch. 12): 5.06660 s / (s^3 + 0.169040 s^2 - 33.5001 s - 4.97034)
+    # docs/thesis.md (ch. 12): 5.06660 s / (s^3 + 0.169040 s^2 - 33.5001 s - 4.97034)
     assert np.allclose(num, [5.06660, 0.0], rtol=1e-5, atol=1e-9)
     assert np.allclose(den, [1.0, 0.169040, -33.5001, -4.97034], rtol=1e-5)
     num, den = monic(tfs["x_over_force"])
-    # SPEC §3: X/U = (1.69040 s^2 - 49.7034) / (s^4 + 0.16904 s^3 - 33.5001 s^2 - 4.97034 s)
+    # docs/thesis.md: X/U = (1.69040 s^2 - 49.7034) / (s^4 + 0.16904 s^3 - 33.5001 s^2 - 4.97034 s)
     assert np.allclose(num, [1.69040, 0.0, -49.7034], rtol=1e-5, atol=1e-9)
     assert np.allclose(den, [1.0, 0.169040, -33.5001, -4.97034, 0.0], rtol=1e-5, atol=1e-9)
-    # X/Phi = (J s^2 - m g L) / (m L s^2) (SPEC §3) = (J/(mL) s^2 - g) / s^2
+    # X/Phi = (J s^2 - m g L) / (m L s^2) (docs/thesis.md) = (J/(mL) s^2 - g) / s^2
     num, den = monic(tfs["x_over_phi"])
     assert np.allclose(num, [P.J / (P.m * P.L), 0.0, -P.g], rtol=1e-9, atol=1e-9)
     assert np.allclose(den, [1.0, 0.0, 0.0], atol=1e-12)
 
 
-def test_transfer_function_raw_coefficients_match_spec():
-    # SPEC §3 unnormalised: 0.0275 s / (5.4277e-3 s^3 + 9.175e-4 s^2 - 0.18183 s - 0.026977)
+def test_transfer_function_raw_coefficients_match_the_thesis():
+    # docs/thesis.md, unnormalised: 0.0275 s / (5.4277e-3 s^3 + 9.175e-4 s^2 - 0.18183 s - 0.026977)
     num, den = monic(transfer_functions(preset())["phi_over_force"])
     q = P.q
     assert np.allclose(num * q, [0.0275, 0.0], rtol=1e-4, atol=1e-12)
@@ -98,7 +98,7 @@ def test_transfer_function_raw_coefficients_match_spec():
 
 
 def test_open_loop_poles():
-    # SPEC §3: +5.7779, -5.7985, -0.14835
+    # docs/thesis.md: +5.7779, -5.7985, -0.14835
     poles = open_loop_poles(preset())
     assert np.allclose(np.sort(poles.real), [-5.7985, -0.14835, 5.7779], rtol=1e-4)
     assert np.all(poles.imag == 0)

@@ -1,4 +1,4 @@
-"""The rig's linear model, PWM to ticks, against SPEC §5-6 (thesis ch. 12-13)."""
+"""The rig's linear model, PWM to ticks, against docs/thesis.md (thesis ch. 12, 15)."""
 
 import json
 from dataclasses import replace
@@ -37,10 +37,10 @@ def tfs():
 
 def test_l_phi_reproduces_the_thesis(tfs):
     L = tfs["phi_ticks_over_pwm"]
-    # SPEC §5, thesis ch. 13: L_Phi = 27718 s / ((s + 22.85)(s + 5.308)(s - 5.498))
+    # thesis ch. 15: L_Phi = 27718 s / ((s + 22.85)(s + 5.308)(s - 5.498))
     assert real_roots(L["poles"]) == pytest.approx([5.498, -5.308, -22.85], rel=5e-3)
     assert L["gain"] == pytest.approx(27718, rel=0.03)
-    # SPEC §6, R_a = 24.9 Ohm and V_max = 24 V: -22.846, +5.4957, -5.3057, gain 28291
+    # docs/thesis.md, R_a = 24.9 Ohm and V_max = 24 V: -22.846, +5.4957, -5.3057, gain 28291
     assert real_roots(L["poles"]) == pytest.approx([5.4957, -5.3057, -22.846], rel=1e-4)
     assert L["gain"] == pytest.approx(28291, rel=1e-4)
     assert real_roots(L["zeros"]) == pytest.approx([0.0], abs=1e-9)
@@ -56,7 +56,7 @@ def test_gain_27718_needs_about_23_5_volts():
 
 def test_x_ticks_over_pwm(tfs):
     X = tfs["x_ticks_over_pwm"]
-    # zeros +-sqrt(m g L / J) = +-5.4225 (SPEC §3, "+-5.42"); poles of L_Phi and 0
+    # zeros +-sqrt(m g L / J) = +-5.4225 (thesis ch. 15, "+-5.42"); poles of L_Phi and 0
     assert real_roots(X["zeros"]) == pytest.approx([5.4225, -5.4225], rel=1e-4)
     assert real_roots(X["poles"]) == pytest.approx([5.4957, 0.0, -5.3057, -22.846],
                                                    rel=1e-4, abs=1e-9)

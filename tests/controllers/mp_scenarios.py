@@ -78,7 +78,7 @@ def pid_runs():
 
 
 class ToyRig:
-    """A linearised cart-pole in ticks (SPEC §3 signs), Euler-stepped: only + - * /."""
+    """A linearised cart-pole in ticks (the signs of docs/model.md), Euler-stepped: only + - * /."""
 
     def __init__(self, phi0):
         self.x, self.v, self.phi, self.w = 0.0, 0.0, phi0, 0.0

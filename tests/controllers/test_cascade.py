@@ -64,7 +64,7 @@ def test_calibration_can_take_several_samples_and_uses_the_last() -> None:
 
 
 def test_rod_leaning_left_pushes_the_cart_left() -> None:
-    # phi > 0: the rod's top to the left (SPEC §3); catching it needs duty < 0
+    # phi > 0: the rod's top to the left (docs/model.md); catching it needs duty < 0
     c = running()
     duty = c.step(Measurement(100, -40 + 5))
     assert duty == pytest.approx(0.16 * -5 + 3.0 * T_S * -5)  # Kp e + Ki T_s e, e = -5

@@ -1,4 +1,4 @@
-"""The investigation of SPEC §6: rows, claims, filter ranges, Markdown (the full run: CLI)."""
+"""The investigation of the printed gains: rows, claims, filter ranges, Markdown (full run: CLI)."""
 
 import pytest
 
@@ -30,7 +30,7 @@ def test_rows_of_a_small_run(small):
     assert not per_sample.inner_stable and not per_sample.cascade_stable
     assert per_sample.outcome == "up, not settled" and per_sample.fault_after_s is None
     assert per_sample.residual_phi_deg is not None and per_sample.residual_phi_deg < 5.0
-    # continuous: the angle loop is stable, the cascade is not (SPEC §6), the cart runs off
+    # continuous: the angle loop is stable, the cascade is not (docs/thesis.md), the cart runs off
     assert continuous.inner_stable and not continuous.cascade_stable
     assert continuous.spectral_radius > 1.0 and continuous.fault_after_s is not None
     assert not any(r.as_claimed for r in small.simulations)

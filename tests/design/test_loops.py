@@ -82,7 +82,7 @@ def test_discrete_pid_tf_reproduces_the_firmware(scaling, kp, ki, kd, T_s):
 
 
 def test_equivalent_gains_of_each_reading():
-    # docs/controllers.md table: per-sample Ki/T_s, Kd T_s; berk Kd/T_s (SPEC §5)
+    # docs/controllers.md table: per-sample Ki/T_s, Kd T_s; berk Kd/T_s (docs/controllers.md)
     T = 0.005
     assert pid_law(0.167, 1.73, 0.0, T_s=T) == PIDLaw(0.167, 1.73, 0.0)
     ps = pid_law(0.167, 1.73, 0.003, scaling="per-sample", T_s=T)
@@ -119,18 +119,18 @@ def test_bad_arguments_are_named(call, match):
         call()
 
 
-# ---------------------------------------------------------------- the loops (SPEC §5-6, ch. 15)
+# ---------------------------------------------------------------- the loops (ch. 15)
 
 
 def test_plant_is_the_thesis_L_phi(theory):
-    # SPEC §6: poles -22.846, +5.4957, -5.3057, gain 28291 (thesis 27718 at V_max 23.5 V)
+    # docs/thesis.md: poles -22.846, +5.4957, -5.3057, gain 28291 (thesis 27718 at V_max 23.5 V)
     P = theory.plant_phi
     close_to(P.poles, [-22.846, 5.4957, -5.3057], 1e-4)
     assert P.zeros.tolist() == [0j] and P.gain == pytest.approx(28291, rel=1e-4)
 
 
 def test_inner_closed_loop_poles_with_the_thesis_PI(theory):
-    # SPEC §6: -10.58, -6.04 +- 67.3j (the denominator of the thesis' L_X to ~2 %)
+    # docs/thesis.md: -10.58, -6.04 +- 67.3j (the denominator of the thesis' L_X to ~2 %)
     close_to(theory.inner.closed_loop_poles(), [-10.58, -6.04 + 67.3j, -6.04 - 67.3j], 0.01)
     # the PI cancels the plant's zero at the origin (ch. 15)
     assert theory.inner.boundary_poles() == 0 and theory.inner.zeros.size == 1
@@ -140,7 +140,7 @@ def test_inner_closed_loop_poles_with_the_thesis_PI(theory):
 
 
 def test_our_L_X_is_the_thesis_L_X(theory):
-    # thesis ch. 15 / SPEC §5: 4.9062e5 (s - 5.425)(s + 5.425)(s + 10.36)
+    # thesis ch. 15: 4.9062e5 (s - 5.425)(s + 5.425)(s + 10.36)
     #                          / (s^2 (s + 10.59)(s^2 + 12.08 s + 4460))
     LX = theory.x_from_phi_setpoint
     close_to(LX.zeros, [5.425, -5.425, -10.36], 2e-3)
@@ -187,7 +187,7 @@ def test_discrete_plant_is_the_zoh_of_the_continuous():
     assert 1.0 in loops.plant_phi.zeros
 
 
-# ---------------------------------------------------------------- SPEC §6 on the thesis' L_X
+# ---------------------------------------------------------------- the thesis' own L_X
 
 
 def thesis_L_X():
@@ -202,15 +202,15 @@ def closed_loop(kp, kd):
 
 
 @pytest.mark.parametrize("kd", [-0.00047, -4e-5, -1e-5, 0.0])
-def test_spec6_s4_coefficient(kd):
-    # SPEC §6: the closed-loop polynomial's s^4 coefficient is 22.67 + 4.906e5 KdX
+def test_thesis_L_X_s4_coefficient(kd):
+    # docs/thesis.md, "Loops": the closed-loop polynomial's s^4 coefficient is 22.67 + 4.906e5 KdX
     den = np.asarray(closed_loop(-0.00014, kd).den[0][0], dtype=float)
     den = den / den[0]
     assert len(den) == 6 and den[1] == pytest.approx(22.67 + 4.9062e5 * kd, abs=1e-6)
 
 
-def test_spec6_theoretical_kd_is_unstable():
-    # SPEC §6: KdX = -0.00047 gives real poles near +24 and +196; KdX > -4.6e-5 is needed
+def test_thesis_L_X_theoretical_kd_is_unstable():
+    # docs/thesis.md: KdX = -0.00047 gives real poles near +24 and +196; KdX > -4.6e-5 is needed
     poles = closed_loop(-0.00014, -0.00047).poles()
     unstable = sorted(p.real for p in poles if p.real > 0)
     assert unstable == pytest.approx([24.2, 195.6], abs=0.5)
@@ -219,8 +219,8 @@ def test_spec6_theoretical_kd_is_unstable():
 
 
 @pytest.mark.parametrize("kd", [-9e-6, -5e-6, -1e-6])
-def test_spec6_small_kd_is_stable_with_a_slow_cart(kd):
-    # SPEC §6: -1e-5 < KdX < 0 is stable, the cart mode at about +-0.67j nearly undamped
+def test_thesis_L_X_small_kd_is_stable_with_a_slow_cart(kd):
+    # docs/thesis.md: -1e-5 < KdX < 0 is stable, the cart mode at about +-0.67j nearly undamped
     poles = closed_loop(-0.00014, kd).poles()
     assert is_stable(poles, None)
     cart = min(poles, key=lambda p: abs(p))
@@ -228,8 +228,8 @@ def test_spec6_small_kd_is_stable_with_a_slow_cart(kd):
     assert -cart.real / abs(cart) < 0.03                      # damping ratio
 
 
-def test_spec6_practical_is_unstable_continuous():
-    # SPEC §6: the practical pair on the practical inner loop, continuous reading
+def test_practical_is_unstable_continuous():
+    # docs/thesis.md: the practical pair on the practical inner loop, continuous reading
     loops = cascade_loops(PARAMS, "practical")
     assert loops.inner.closed_loop_poles().real.max() < 0 and not loops.cascade_stable
 

@@ -109,7 +109,7 @@ def test_the_thesis_PI_encircles_once_counter_clockwise():
 @pytest.mark.parametrize("gains", ["theory", "practical"])
 def test_outer_loop_verdict_continuous(gains):
     # the thesis' L_X has no RHP pole (P = 0); with its PD the curve encircles -1 twice
-    # clockwise: two closed-loop poles in the RHP (SPEC §6), not the thesis' "no turn"
+    # clockwise: two closed-loop poles in the RHP (docs/thesis.md), not the thesis' "no turn"
     r = reports(gains)["outer"]
     assert r.open_loop_rhp_poles == 0 and r.open_loop_boundary_poles == 2
     assert (r.encirclements, r.predicted_rhp_poles) == (-2, 2) and not r.stable

@@ -1,4 +1,4 @@
-"""The autotuner and the shipped `tuned` preset (issue 5: the thesis' promise, kept)."""
+"""The autotuner and the shipped `tuned` preset (thesis ch. 15: the promise, kept)."""
 
 import json
 
@@ -18,7 +18,7 @@ def shipped():
 
 
 def test_tuned_preset_keeps_the_promise_on_every_rig(shipped):
-    # thesis ch. 15 (SPEC §5): the rod settles in ~1 s, the cart returns in ~10 s
+    # thesis ch. 15: the rod settles in ~1 s, the cart returns in ~10 s
     assert [c.case for c in shipped.cases] == [
         "nominal", "R_a -20%", "R_a +20%", "b -20%", "b +20%", "V_max -20%", "V_max +20%"]
     for c in shipped.cases:
@@ -42,7 +42,7 @@ def test_lqr_gains_make_the_cascade_a_state_feedback():
     # in ticks, the velocities as backward differences over T_s (module docstring)
     p = preset()
     g = lqr_gains(p, 30.0, 30.0)
-    assert g.kp_x < 0 and g.kd_x < 0 and g.kp_phi > 0   # the thesis' signs (SPEC §5)
+    assert g.kp_x < 0 and g.kd_x < 0 and g.kp_phi > 0   # the thesis' signs (ch. 15)
     c = build_cascade(g, p)
     c.reset()
     c.step(Measurement(start=True))

@@ -23,7 +23,7 @@ def test_equilibria_are_at_rest(theta, x):
 
 
 def test_newton_form_holds():
-    # SPEC §3: both equations of the Newton form are satisfied by the accelerations
+    # thesis ch. 6: both equations of the Newton form are satisfied by the accelerations
     rng = np.random.default_rng(1)
     s = rng.normal(size=(200, 4)) * [0.1, 1, 3, 5]
     F = rng.normal(size=200)
@@ -37,13 +37,13 @@ def test_newton_form_holds():
 
 
 def test_positive_force_tips_rod_positive_phi():
-    # SPEC §3 sign convention: near upright a positive force makes phi_dd > 0
+    # docs/model.md sign convention: near upright a positive force makes phi_dd > 0
     d = dynamics([0, 0, np.pi, 0], 1.0, P)
     assert d[1] > 0 and d[3] > 0
 
 
 def test_energy_conserved_without_friction_or_input():
-    # issue 2: b = eta = 0, no input, 20 s from theta = 3 rad, 1e-6 relative
+    # b = eta = 0, no input, 20 s from theta = 3 rad, 1e-6 relative
     p = CartPoleParams(b=0.0, eta=0.0)
     s0 = np.array([0.0, 0.0, 3.0, 0.0])
     sol = solve_ivp(lambda t, s: dynamics(s, 0.0, p), (0, 20), s0, method="DOP853",
@@ -68,7 +68,7 @@ def test_power_balance_with_friction_and_force():
 def test_tap_velocity_jump_upright():
     # an impulse P changes the velocities by Mq^-1 [P, 0]; upright: J P / q and m L P / q
     s = tap([0, 0, np.pi, 0], 1.0, P)
-    assert s[1] == pytest.approx(P.J / P.q, rel=1e-12)      # 1.6904 m/s (SPEC §3, J/q)
+    assert s[1] == pytest.approx(P.J / P.q, rel=1e-12)      # 1.6904 m/s (J/q, docs/thesis.md)
     assert s[3] == pytest.approx(P.m * P.L / P.q, rel=1e-12)  # 5.0666 rad/s
     assert s[0] == 0 and s[2] == np.pi
 

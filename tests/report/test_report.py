@@ -121,7 +121,7 @@ def test_thesis_columns_with_relative_errors(built):
         assert abs(err) < 0.01                 # the thesis' rounding, under 1 %
     plant = next(s for s in report.data["sections"] if s["key"] == "plant")
     gain = plant["tables"]["complete_plant"]["rows"][0]
-    assert gain[1] == 27718 and gain[3] == pytest.approx(0.0207, abs=1e-3)   # SPEC §6: +2 %
+    assert gain[1] == 27718 and gain[3] == pytest.approx(0.0207, abs=1e-3)   # docs/thesis.md
 
 
 def test_adding_a_section_is_one_function():
@@ -167,7 +167,7 @@ def test_context_knows_the_thesis_preset():
     assert ctx.cached("k", lambda: [1]) is ctx.cached("k", lambda: [2])
 
 
-def test_errata_cover_spec_7():
+def test_errata_cover_the_thesis_errata():
     section = errata_section(Context(preset()))
     chapters = [row[0] for row in section.tables[0].rows]
     for chapter in ("ch. 6", "ch. 8", "ch. 11", "ch. 12", "ch. 15"):
@@ -250,7 +250,7 @@ def test_nothing_is_pending_and_every_new_command_is_listed(built):
 
 
 def test_l_x_printed_against_computed(built):
-    # SPEC §5, thesis ch. 15:
+    # thesis ch. 15:
     # L_X = 4.9062e5 (s -+ 5.425)(s + 10.36) / (s^2 (s + 10.59)(s^2 + 12.08 s + 4460))
     report, _, _ = built
     table = _section(report, "plant")["tables"]["l_x"]

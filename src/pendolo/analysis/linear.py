@@ -8,7 +8,7 @@ come from the mass-matrix form of :mod:`pendolo.physics.cartpole`: with
 
 so no equation is typed twice. About upright the linear model uses ``phi = theta - pi``,
 which has the same derivatives as theta: A and B are those of the nonlinear model at
-theta = pi (SPEC §3).
+theta = pi (docs/model.md).
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ def jacobians(state: ArrayLike, u: ArrayLike,
     >>> import numpy as np
     >>> from pendolo import CartPoleParams
     >>> A, B = jacobians([0, 0, np.pi, 0], 0.0, CartPoleParams())
-    >>> round(float(B[1, 0]), 5)  # J / q (SPEC §3)
+    >>> round(float(B[1, 0]), 5)  # J / q (docs/thesis.md)
     1.6904
     """
     p = cartpole_of(params)
@@ -120,7 +120,7 @@ def linearize(params: CartPoleParams | RigParams, where: str = "up") -> control.
     ----------
     params : CartPoleParams or RigParams
     where : {"up", "down"}
-        Upright (states ``x, x_dot, phi, phi_dot`` with ``phi = theta - pi``, SPEC §3) or
+        Upright (states ``x, x_dot, phi, phi_dot`` with ``phi = theta - pi``, docs/model.md) or
         hanging (states ``x, x_dot, theta, theta_dot``).
 
     Returns
@@ -170,7 +170,7 @@ def _siso(sys: control.StateSpace, output: int) -> control.TransferFunction:
 
 def transfer_functions(params: CartPoleParams | RigParams,
                        where: str = "up") -> dict[str, control.TransferFunction]:
-    """The thesis' three transfer functions about an equilibrium (ch. 12, SPEC §3).
+    """The thesis' three transfer functions about an equilibrium (ch. 12).
 
     Returns
     -------

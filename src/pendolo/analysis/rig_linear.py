@@ -1,21 +1,21 @@
-"""The rig's linear model: PWM duty to encoder ticks (thesis ch. 10, 12-13; SPEC §5-6).
+"""The rig's linear model: PWM duty to encoder ticks (thesis ch. 10, 12, 15; docs/thesis.md).
 
 The model is the linearisation of :func:`pendolo.physics.rig.rig_dynamics` about the
 upright equilibrium, built from :func:`pendolo.analysis.linear.jacobians` (the
 cart-pendulum with the rotor reflected onto the cart) and the motor's coupling, linear
 in ``x_dot``, ``i_a`` and the duty::
 
-    L_a = 0:  F = (K tau_m / (r R_a)) (V_max duty - K tau_m x_dot / r)           (SPEC §4)
+    L_a = 0:  F = (K tau_m / (r R_a)) (V_max duty - K tau_m x_dot / r)           (docs/model.md)
     L_a > 0:  F = K tau_m i_a / r,  L_a di_a/dt = V_max duty - R_a i_a - K tau_m x_dot / r
 
 and the encoders ``x_ticks = x rail_ticks / rail_length``, ``phi_ticks = phi
 ticks_per_rev / (2 pi)`` (ch. 9). States ``x, x_dot, phi, phi_dot(, i_a)`` with
-``phi = theta - pi`` (SPEC §3). The bridge's dead band is left out: the model is that of
+``phi = theta - pi`` (docs/model.md). The bridge's dead band is left out: the model is that of
 the bridge in its linear range, ``dV_a / d duty = V_max``.
 
 With the thesis preset (``R_a = 24.9 Ohm``, ``V_max = 24 V``, ``L_a = J_m = beta = 0``),
 ``L_Phi(s) = Phi_ticks / PWM`` has the poles -22.846, -5.3057, +5.4957 and the gain
-28291 (the thesis' 27718 needs ``V_max ~ 23.5 V``), SPEC §6.
+28291 (the thesis' 27718 needs ``V_max ~ 23.5 V``; docs/thesis.md).
 """
 
 from __future__ import annotations
@@ -167,7 +167,7 @@ def _describe(tf: control.TransferFunction, unit: str) -> dict[str, Any]:
 
 
 def rig_transfer_functions(params: RigParams) -> dict[str, dict[str, Any]]:
-    """The thesis' complete-plant transfer functions, PWM to ticks (ch. 12-13, SPEC §5).
+    """The thesis' complete-plant transfer functions, PWM to ticks (ch. 12, 15).
 
     Returns
     -------

@@ -7,7 +7,7 @@ The thesis derives the equations of motion by Newton's laws on the cart and the 
     V = -m g L cos(theta),
 
 with the generalised forces ``F - b x_d`` on ``x`` and ``-eta theta_d`` on ``theta``, and
-shown equal to the Newton form of SPEC §3. The symbolic Jacobians A and B check the
+shown equal to the thesis' Newton form (ch. 6). The symbolic Jacobians A and B check the
 analytic ones of :mod:`pendolo.analysis.linear`.
 """
 
@@ -74,7 +74,7 @@ def derive() -> SymbolicModel:
 
 
 def newton_form(S: dict[str, Any]) -> tuple[Any, Any]:
-    """The thesis' solved Newton form of SPEC §3: ``(x_dd, theta_dd)`` as sympy expressions."""
+    """The thesis' solved Newton form (ch. 6): ``(x_dd, theta_dd)`` as sympy expressions."""
     import sympy as sp
 
     M, m, L, I, g, b, eta = (S[k] for k in "M m L I g b eta".split())

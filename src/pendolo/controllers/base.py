@@ -1,7 +1,7 @@
 """The board's controller interface: ``reset()``, then ``step(measurement) -> duty`` every T_s.
 
-Sign conventions (SPEC §3, DESIGN "Conventions")
-------------------------------------------------
+Sign conventions (thesis ch. 6; docs/model.md, "Conventions")
+------------------------------------------------------------
 - ``x``: the cart's position along the rail, 0 at the rail's centre, positive to the right.
 - ``theta``: the rod's angle from the downward vertical (0 hanging, pi upright), positive
   counter-clockwise seen with x to the right; ``phi = theta - pi``, 0 upright. The rod's
@@ -41,7 +41,7 @@ class Measurement:
     -----
     No validation is done here: the board builds one of these every sample. The encoder
     counts are the raw, relative counts of the quadrature decoders (500 lines, x4 = 2000
-    ticks/rev on the rod; 39540 ticks over the 0.39 m rail; SPEC §1).
+    ticks/rev on the rod; 39540 ticks over the 0.39 m rail; thesis ch. 9).
     """
 
     def __init__(self, x_ticks=0, phi_ticks=0, left_switch=False, right_switch=False,

@@ -5,7 +5,7 @@ The loops
 Every sample in RUN, with the counts relative to the calibration zero::
 
     x   = x_ticks   - x_zero          # cart [ticks], 0 at the rail's centre, + to the right
-    phi = phi_ticks - phi_zero        # rod [ticks], 0 upright, + leaning left (SPEC §3)
+    phi = phi_ticks - phi_zero        # rod [ticks], 0 upright, + leaning left (docs/model.md)
     phi_sp = PID_X(setpoint 0, pv x)        clamped to +-phi_setpoint_limit_ticks (100)
     duty   = PID_Phi(setpoint phi_sp, pv phi) clamped to +-duty_limit (1)
 
@@ -16,7 +16,7 @@ the cart right of centre (``x > 0``) the rod's setpoint must move to the left (t
 ch. 17), i.e. ``phi_sp > 0``, so that the cart, chasing the rod, heads back left; with
 ``error = 0 - x < 0`` that needs ``kp_x < 0``, and the derivative on the measurement
 (``-kd_x * dx``) brakes a cart moving right only if ``kd_x < 0`` too: the thesis' "both
-Kp and Kd must be negative" (ch. 15, SPEC §5).
+Kp and Kd must be negative" (ch. 15).
 
 The supervisor
 --------------

@@ -6,7 +6,7 @@ Every call to :meth:`PID.compute` is one sample; the sample period ``T_s`` [s] i
 to the constructor and never read from a clock. ``error = setpoint - process value``.
 The gains ``kp``, ``ki``, ``kd`` are those of the parallel form
 ``u = kp e + ki integral(e) dt - kd d(pv)/dt``; ``scaling`` says how the firmware's folded
-coefficients ``Kc``, ``tauR``, ``tauD`` are made from them (SPEC §5):
+coefficients ``Kc``, ``tauR``, ``tauD`` are made from them (docs/controllers.md):
 
 ``"continuous"`` (default; Beauregard's PID_v1 ``SetTunings``)
     ``Kc = kp``, ``tauR = ki T_s``, ``tauD = kd / T_s``: ``ki`` in 1/s, ``kd`` in s.
@@ -100,7 +100,7 @@ class PID:
     Parameters
     ----------
     kp : float
-        Proportional gain [output units per input unit]; may be negative (PID_X, SPEC §5).
+        Proportional gain [output units per input unit]; may be negative (PID_X, thesis ch. 15).
     ki : float
         Integral gain: [1/s] with ``scaling="continuous"`` or ``"berk"``, per sample with
         ``"per-sample"``.

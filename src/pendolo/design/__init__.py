@@ -10,7 +10,7 @@
 ``tuning``
     the autotuner behind ``pendolo tune`` and the ``tuned`` gain preset;
 ``investigate``
-    which PID reading and sample period make the printed gains behave as claimed (SPEC §6):
+    which PID reading and sample period make the printed gains behave as claimed (docs/tuning.md):
     ``pendolo.design.investigate.investigate()`` (the function is not re-exported here, so
     that the name stays the module's).
 """

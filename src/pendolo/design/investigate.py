@@ -1,4 +1,4 @@
-"""Which reading of the printed gains makes the claims true (SPEC §6)?
+"""Which reading of the printed gains makes the claims true (docs/thesis.md, "Loops")?
 
 The thesis prints two gain sets (``theory``, ``practical``) and claims that after the tap
 "the pendulum settles in about 1 s, the cart returns to its start in about 10 s" (ch. 15).
@@ -12,7 +12,7 @@ the sample period. :func:`investigate` tries every reading of the firmware's PID
   supervisor did, when phi and x settled (the simulator's bands: 0.5 degree, 5 mm).
 
 and, in continuous time only (the firmware has no filter), Simulink's other readings
-(SPEC §6): the derivative filtered as ``Kd N s / (s + N)`` and the ideal form
+(docs/tuning.md): the derivative filtered as ``Kd N s / (s + N)`` and the ideal form
 ``Kp (1 + Ki/s + Kd s)``, with the linear tap response of those that are stable.
 
 A run is **as claimed** when the rod is still up at the end and phi and x settled
@@ -51,7 +51,7 @@ __all__ = [
 GAIN_SETS = ("theory", "practical")
 """The thesis' gain sets (ch. 18 table)."""
 SAMPLE_TIMES_S = (0.001, 0.002, 0.005, 0.010)
-"""Sample periods tried [s]: the thesis says only "a few milliseconds" (ch. 17)."""
+"""Sample periods tried [s]: the thesis says only "a few milliseconds" (ch. 16)."""
 CLAIM = {"phi_settle_s": 1.0, "x_settle_s": 10.0}
 """The thesis' claim after the tap (ch. 15): phi settles in ~1 s, the cart in ~10 s."""
 CLAIM_TOLERANCE = 2.0
@@ -383,7 +383,7 @@ def investigate(params: RigParams | None = None, *,
                 sample_times: Sequence[float] = SAMPLE_TIMES_S,
                 filters: Sequence[float] = FILTERS,
                 progress: bool | None = None) -> Investigation:
-    """Run the investigation of SPEC §6 (module docstring).
+    """Run the investigation of the printed gains (module docstring).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""The cascade's loop functions and closed-loop poles (thesis ch. 13-15, SPEC §5-6).
+"""The cascade's loop functions and closed-loop poles (thesis ch. 13-15; docs/thesis.md).
 
 Conventions
 -----------
@@ -15,7 +15,7 @@ loop is closed with negative feedback, ``1 + L = 0``:
 
 ``L_Phi``
     the plant, duty to rod ticks, ``27718 s / ((s + 22.85)(s + 5.308)(s - 5.498))`` in the
-    thesis (ch. 15); ours has the gain 28291 (``V_max = 24 V``, SPEC §6).
+    thesis (ch. 15); ours has the gain 28291 (``V_max = 24 V``, docs/thesis.md).
 ``inner = C_Phi,fb L_Phi``
     the angle loop; ``inner_p_only = Kp_Phi L_Phi`` is P alone (ch. 15: unstable).
 ``L_X = C_Phi,sp X/PWM / (1 + C_Phi,fb L_Phi)``
@@ -42,7 +42,7 @@ per-sample     ki / T_s     kd T_s
 berk           ki           kd / T_s      (Berk divides the difference by T_s twice)
 =============  ===========  ===========
 
-Two more readings of the printed gains exist for Simulink's PID block (SPEC §6): the
+Two more readings of the printed gains exist for Simulink's PID block (docs/tuning.md): the
 *ideal* form ``Kp (1 + Ki/s + Kd s)`` (parallel gains ``Kp, Kp Ki, Kp Kd``) and the
 filtered derivative ``Kd N s / (s + N)`` (Simulink's default ``N = 100`` rad/s). The filter
 is analysed in continuous time only: the firmware has none.
@@ -526,7 +526,7 @@ def cascade_loops(params: RigParams, gains: GainSet | str, *, scaling: str | Non
     --------
     >>> from pendolo.params import preset
     >>> loops = cascade_loops(preset(), "theory")
-    >>> sorted(round(float(abs(p)), 2) for p in loops.inner.closed_loop_poles())  # SPEC §6
+    >>> sorted(round(float(abs(p)), 2) for p in loops.inner.closed_loop_poles())  # docs/thesis.md
     [10.58, 67.55, 67.55]
     >>> loops.cascade_stable
     False

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from pendolo.controllers.gains import GainSet
+from pendolo.errors import InputError
 from pendolo.params import RigParams, preset
 
 __all__ = [
@@ -52,7 +53,7 @@ __all__ = [
     "tune",
 ]
 
-PROMISE = {"phi_settle_s": 1.0, "x_settle_s": 10.0}   # thesis ch. 15, SPEC §5
+PROMISE = {"phi_settle_s": 1.0, "x_settle_s": 10.0}   # thesis ch. 15
 MARGIN = 0.8            # aim for 80 % of each promised time on the worst rig
 FAIL = 100.0            # cost of a candidate that breaks the promise somewhere
 DURATION_S = 11.0       # after the tap: the 10 s promise plus the 0.5 s seen settled
@@ -88,7 +89,8 @@ def lqr_gains(params: RigParams, q_x: float, q_phi: float, r: float = 1.0) -> Ga
 
     sys_ = rig_linearize(params)
     if sys_.nstates != 4:
-        raise ValueError("lqr_gains needs the 4-state rig model (L_a = 0)")
+        raise InputError(f"motor.L_a must be 0 H for the cascade's LQR seeds (a 4-state "
+                         f"rig model), got {params.motor.L_a!r}")
     d = control.c2d(control.ss(sys_.A, sys_.B, np.eye(4), 0), params.timing.T_s, "zoh")
     K, _, _ = control.dlqr(d.A, d.B, np.diag([q_x, 0.0, q_phi, 0.0]), [[r]])
     k_x, k_xd, k_phi, k_phid = np.asarray(K, dtype=float).ravel()

@@ -6,9 +6,9 @@ Conventions, stated once for the whole package:
 - ``theta`` from the downward vertical: 0 hanging, pi upright (thesis ch. 6);
 - ``x`` positive to the right, 0 at the rail centre; ``u`` the force on the cart in N,
   positive to the right;
-- near upright ``phi = theta - pi``; a positive force makes ``phi_dd`` positive (SPEC §3).
+- near upright ``phi = theta - pi``; a positive force makes ``phi_dd`` positive (docs/model.md).
 
-With ``J = I + m L^2`` the thesis' Newton form (SPEC §3, thesis eq. (4)-(5)) is::
+With ``J = I + m L^2`` the thesis' Newton form (ch. 6, eq. (4)-(5)) is::
 
     J theta_dd = -m g L sin(theta) - m L x_dd cos(theta) - eta theta_d
     (M + m) x_dd + b x_d - m L theta_d^2 sin(theta) + m L theta_dd cos(theta) = F
@@ -64,7 +64,7 @@ def accelerations_of(x_d: Any, th: Any, th_d: Any, F: Any, M: float, m: float, L
                      J: float, g: float, b: float, eta: float) -> tuple[Any, Any]:
     """The equations of motion solved for ``(x_dd, theta_dd)``, on scalars or arrays.
 
-    The single copy of the cart-pendulum's equations (SPEC §3, thesis eq. (7)-(8)). It uses
+    The single copy of the cart-pendulum's equations (thesis ch. 6, eq. (7)-(8)). It uses
     only arithmetic and ``np.sin``/``np.cos``, so it serves numpy arrays of any shape and
     plain floats alike, and a JIT compiler can compile it unchanged.
     """
@@ -81,7 +81,7 @@ def accelerations_of(x_d: Any, th: Any, th_d: Any, F: Any, M: float, m: float, L
 
 def accelerations(state: ArrayLike, u: ArrayLike,
                   params: CartPoleParams | RigParams) -> tuple[Array, Array]:
-    """Cart and rod accelerations ``(x_dd, theta_dd)`` for force ``u`` (SPEC §3).
+    """Cart and rod accelerations ``(x_dd, theta_dd)`` for force ``u`` (thesis ch. 6).
 
     Parameters
     ----------
@@ -107,7 +107,7 @@ def dynamics(state: ArrayLike, u: ArrayLike, params: CartPoleParams | RigParams)
     """State derivative of the cart-pendulum for a force ``u`` on the cart.
 
     The one source of the cart-pendulum's physics: the simulator, the linearisation and
-    the environments all call it (thesis ch. 6, SPEC §3).
+    the environments all call it (thesis ch. 6).
 
     Parameters
     ----------

@@ -18,12 +18,14 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pendolo import __version__
-from pendolo.errors import InputError
 from pendolo.params import RigParams, preset
 from pendolo.report.html import Plot, Table, page, png_bytes, render_plot, render_table
+
+if TYPE_CHECKING:
+    from pendolo.io import OutputPlan
 
 __all__ = [
     "Context",
@@ -34,6 +36,7 @@ __all__ = [
     "Section",
     "SectionFunction",
     "build_report",
+    "stage_report",
     "write_report",
 ]
 
@@ -288,17 +291,32 @@ def build_report(params: RigParams | None = None, *, params_file: str | None = N
     return Report(doc, to_jsonable(data), figures)
 
 
+def stage_report(plan: OutputPlan, report: Report, html: Path, sidecar: Path,
+                 figures_dir: Path | None = None) -> None:
+    """Hand a report's files to an output plan: the figures, the sidecar, the HTML.
+
+    The paths must have been declared in ``plan`` (``figures_dir`` as a directory);
+    :meth:`~pendolo.io.OutputPlan.commit` then writes them all or none.
+    """
+    if figures_dir is not None:
+        for name, png in report.figures.items():
+            plan.add(figures_dir / f"{name}.png", png)
+    plan.add(sidecar, json.dumps(report.data, indent=1, allow_nan=False) + "\n")
+    plan.add(html, report.html)
+
+
 def write_report(report: Report, path: str | Path, *,
                  figures_dir: str | Path | None = None) -> dict[str, Any]:
-    """Write the HTML, its JSON sidecar and optionally the figures.
+    """Write the HTML, its JSON sidecar and optionally the figures, all or none.
 
-    Every file is written atomically (a temporary file beside it, then a rename).
+    Every path is checked before anything is written; the files are written to
+    temporary files beside their targets, then renamed (:class:`~pendolo.io.OutputPlan`).
 
     Parameters
     ----------
     report : Report
     path : str or Path
-        The HTML file; the sidecar is the same path with ``.json``.
+        The HTML file (``.html`` or ``.htm``); the sidecar is the same path with ``.json``.
     figures_dir : str or Path, optional
         A directory (created if missing) for ``NAME.png``, one per figure.
 
@@ -307,20 +325,14 @@ def write_report(report: Report, path: str | Path, *,
     dict
         ``html``, ``json`` (paths) and ``figures`` (the PNG paths written).
     """
-    from pendolo.io import write_atomic
+    from pendolo.io import OutputPlan
 
-    path = Path(path)
-    if path.suffix.lower() not in (".html", ".htm"):
-        raise InputError(f"output must end in .html, got {str(path)!r}")
-    sidecar = path.with_suffix(".json")
-    written: list[str] = []
-    if figures_dir is not None:
-        folder = Path(figures_dir)
-        if folder.exists() and not folder.is_dir():
-            raise InputError(f"--figures must be a directory, got the file {str(folder)!r}")
-        folder.mkdir(parents=True, exist_ok=True)
-        for name, png in report.figures.items():
-            written.append(str(write_atomic(folder / f"{name}.png", png)))
-    write_atomic(sidecar, json.dumps(report.data, indent=1, allow_nan=False) + "\n")
-    write_atomic(path, report.html)
-    return {"html": str(path), "json": str(sidecar), "figures": written}
+    plan = OutputPlan()
+    html = plan.file("path", path, suffixes=(".html", ".htm"))
+    assert html is not None
+    sidecar = plan.file("path", html.with_suffix(".json"))
+    assert sidecar is not None
+    folder = plan.directory("figures_dir", figures_dir)
+    stage_report(plan, report, html, sidecar, folder)
+    written = [str(p) for p in plan.commit()]
+    return {"html": str(html), "json": str(sidecar), "figures": written[:-2]}

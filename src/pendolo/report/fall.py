@@ -7,7 +7,7 @@ A rod of length ``d`` hinged at its lower end on a fixed pivot, let go at rest a
   so ``w2 = 3 g / (2 d)``;
 - all the mass at the tip: torque ``m g d sin(alpha)``, inertia ``m d^2``, ``w2 = g / d``;
 - the thesis' formula mixes the two (tip torque, rod inertia), ``w2 = 3 g / d``
-  (SPEC §7, an erratum; its conclusion holds).
+  (an erratum, docs/thesis.md; its conclusion holds).
 
 The fall time, from ``alpha_0`` to ``alpha_end``, is found by integrating the equation
 with ``scipy.integrate.solve_ivp`` and a terminal event at ``alpha = alpha_end``.

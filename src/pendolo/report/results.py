@@ -128,7 +128,7 @@ def loops_doc(ctx: Context, gains: str, *, discrete: bool = False) -> dict[str, 
 
 
 def investigation(ctx: Context) -> Investigation:
-    """The investigation of the gain readings (SPEC §6), shared.
+    """The investigation of the gain readings (docs/tuning.md), shared.
 
     At the sample periods of ``ctx.options`` (all four of ``pendolo gains --investigate``
     in a full report, fewer in a quick one).

@@ -51,7 +51,7 @@ def _transfer(data: dict[str, Any]) -> list[str]:
             if errors:
                 rows.append(["L_X zeros and poles, largest |rel. error|", "", "",
                              fmt_pct(max(errors))])
-    title = ("Transfer functions, pendolo against the thesis (ch. 13, 15)" if thesis
+    title = ("Transfer functions, pendolo against the thesis (ch. 15)" if thesis
              else "Transfer functions")
     return [title, *_grid(rows)]
 

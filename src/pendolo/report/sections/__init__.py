@@ -49,7 +49,7 @@ SECTIONS: list[SectionFunction] = [
     nyquist_section,         # ch. 13-15: every gain preset, in s and in z
     closed_loop_section,     # ch. 15, 18; every gain preset
     filmstrip_section,       # ch. 15, 20
-    investigation_section,   # SPEC §6: the readings of the printed gains
+    investigation_section,   # ch. 15, 18: the readings of the printed gains
     tuning_section,          # the autotuner's gains on the seven rigs
     mass_section,            # ch. 15
     errata_section,

@@ -15,8 +15,8 @@ def errata_section(ctx: Context) -> Section:
     """What the thesis prints wrong, and what it leaves open."""
     cols: list[Column | str] = ["chapter", Column("erratum", "text")]
     parts: list[Part] = [
-        paragraph("Found while reproducing the thesis (the project's SPEC §7 and "
-                  "docs/model.md); the code and its tests use the corrected forms."),
+        paragraph("Found while reproducing the thesis (docs/thesis.md, 'Errata'); "
+                  "the code and its tests use the corrected forms."),
         Table("errata", cols, [list(e) for e in ERRATA], "Errata"),
         Table("open_points", [Column("chapter", "text"), Column("open point", "text")],
               [list(p) for p in OPEN_POINTS], "Open points"),

@@ -20,7 +20,7 @@ CONVENTIONS = [
     ["cart position", "x = 0 at the rail centre, positive to the right"],
     ["rod angle", "theta from the downward vertical: 0 hanging, pi upright (ch. 6)"],
     ["near upright", "phi = theta - pi, wrapped to (-pi, pi]; positive: top to the left"],
-    ["sign of phi", "a positive force on the cart makes phi_dd positive (SPEC §3)"],
+    ["sign of phi", "a positive force on the cart makes phi_dd positive (docs/model.md)"],
     ["input", "u = F, the force on the cart [N], positive to the right"],
     ["units", "SI inside; encoder ticks and PWM duty only at the sensors and the actuator"],
 ]

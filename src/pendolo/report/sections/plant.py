@@ -134,12 +134,12 @@ def _tf_text(ctx: Context) -> str:
 
 
 def _thesis_notes(ctx: Context, gain: float) -> list[str]:
-    """What the comparison with ch. 13 says (thesis preset only)."""
+    """What the comparison with ch. 15 says (thesis preset only)."""
     if not ctx.thesis:
         return []
     v_fit = ctx.params.motor.V_max * L_PHI_GAIN.value / gain
     return [paragraph(
-        "The poles fix R_a = 24.9 Ohm (SPEC §6). The thesis' gain 27718 then needs a "
+        "The poles fix R_a = 24.9 Ohm (docs/thesis.md). The thesis' gain 27718 then needs a "
         f"full-scale voltage of {v_fit:.2f} V; the 24 V supply gives {gain:.0f} (+2 %). "
         "The motor keeps the structure of Phi/U and X/U (ch. 12, 'la stessa "
         "struttura'): its back-EMF acts as a damping about 133 times the cart's b.")]
@@ -154,7 +154,7 @@ def _l_x_note(ctx: Context) -> list[str]:
 
 
 def rig_section(ctx: Context) -> Section:
-    """The motor, the complete plant L_Phi and L_X against ch. 13, 15."""
+    """The motor, the complete plant L_Phi and L_X against ch. 15."""
     gain = results.model(ctx)["rig_tf"]["phi_ticks_over_pwm"]["gain"]
     cols: list[Column | str] = [
         "quantity", Column("thesis", thesis=True), Column("pendolo", digits=6),

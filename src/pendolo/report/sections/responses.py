@@ -180,19 +180,23 @@ def filmstrip_section(ctx: Context) -> Section:
 
     name = results.gain_sets()[0]
     dur = ctx.options.closedloop_s
-    commands = [ctx.command("animate", "--gains", name, "--scenario", "tap", "--duration",
+
+    def animate(*extra: str) -> list[str]:
+        return [ctx.command("animate", "--gains", name, "--scenario", "tap", "--duration",
                             f"{dur:g}", "-o", f"closed_loop_{name}.gif",
-                            "--filmstrip", "filmstrip.png")]
+                            "--filmstrip", "filmstrip.png", *extra)]
+
+    commands = animate()
     title, key = "The closed loop, frame by frame", "filmstrip"
     try:
         traj = results.closed_loop(ctx, name)
     except SimulationError as exc:
         return _failed(title, key, "ch. 15, 20", exc, commands)
-    t0 = traj.disturbance_t
-    t1 = min(float(traj.t[-1]), t0 + ctx.options.filmstrip_s)
+    t0, t1 = traj.motion_span(max_s=ctx.options.filmstrip_s)
+    commands = animate("--filmstrip-span", f"{t0:.6g}:{t1:.6g}")
     fig, _ = filmstrip(traj, ctx.options.filmstrip_frames, params=ctx.params,
-                       t_range=(0.0, t1), ncols=3,
-                       title=f"Gains {name}, the first {t1:.1f} s after START")
+                       t_range=(t0, t1), ncols=3,
+                       title=f"Gains {name}, from t = {t0:.2f} s to {t1:.1f} s")
     parts: list[Part] = [
         paragraph("The rig to scale: the rail with its end stops and limit switches, the cart, "
                   f"the rod of length 2L = {2 * ctx.params.cartpole.L:g} m, and the angle "
@@ -200,6 +204,6 @@ def filmstrip_section(ctx: Context) -> Section:
                   "the same drawing an animation (GIF, or MP4 with ffmpeg) with phi(t) and "
                   "x(t) traced beside it."),
         Plot("filmstrip", fig, f"Gains {name}: {ctx.options.filmstrip_frames} instants from "
-                               f"START to {t1:.1f} s"),
+                               f"t = {t0:.2f} s to {t1:.1f} s, where the motion is"),
     ]
     return Section(title, parts, chapter="ch. 15, 20", commands=commands, key=key)

@@ -38,7 +38,7 @@ def _parameter_table(ctx: Context) -> Table:
         Column("meaning", "text"), Column("status", "text", thesis=True),
         Column("source", "text", thesis=True)]
     caption = ("Every parameter; shaded rows are not printed in the thesis: inferred "
-               "from its numbers, neglected by it, or assumed by pendolo (SPEC §6)"
+               "from its numbers, neglected by it, or assumed by pendolo (docs/thesis.md)"
                if ctx.thesis else "Every parameter, as given")
     return Table("parameters", cols, rows, caption, row_classes=classes)
 

@@ -1,4 +1,4 @@
-"""Sections: what the printed gains mean (SPEC §6), and the autotuner's gains."""
+"""Sections: what the printed gains mean (ch. 15, 18), and the autotuner's gains."""
 
 from __future__ import annotations
 
@@ -83,7 +83,7 @@ def investigation_section(ctx: Context) -> Section:
     times = ", ".join(f"{1e3 * t:g}" for t in ctx.options.investigation_sample_times)
     parts: list[Part] = [
         paragraph("The thesis never says how its integral and derivative gains are scaled by "
-                  "the sample period, nor the sample period ('a few milliseconds', ch. 17). "
+                  "the sample period, nor the sample period ('a few milliseconds', ch. 16). "
                   "The theory and practical sets are read under each firmware scaling "
                   "(continuous: Ki, Kd as printed; per-sample: Ki / T_s, Kd T_s; berk: "
                   f"Kd / T_s) at T_s = {times} ms: the discrete linear loops, and the "
