@@ -34,8 +34,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from pendolo.errors import InputError, SimulationError
 from pendolo.params import RigParams
+from pendolo.physics.layout import STATE_SIZE
 from pendolo.physics.motor import BRIDGE_MODES, effective_cartpole
-from pendolo.physics.rig import rest_state, rig_dynamics, rig_tap, state_size
+from pendolo.physics.rig import check_simulable, rest_state, rig_dynamics, rig_tap
 from pendolo.physics.sensors import end_stop
 
 if TYPE_CHECKING:
@@ -81,11 +82,16 @@ class RigRun:
     t: Array
     """Sample times [s], shape (n,), from 0 to the duration."""
     states: Array
-    """States at ``t``, shape (n, 4) or (n, 5); theta is not wrapped."""
+    """States at ``t``, shape (n, 5) (or (n, 4), as the initial state); theta is not
+    wrapped."""
     stop_events: tuple[StopEvent, ...]
     """End-stop hits and releases, in time order."""
     nfev: int
     """Right-hand-side evaluations of the integrator."""
+    max_abs_x: float
+    """Largest ``|x|`` over the continuous run [m]: at the integrator's steps, between them
+    (its dense output, :data:`PEAK_POINTS` per step) and at a stop contact, which the
+    samples ``states`` can miss."""
 
 
 def _check_finite(sol: Any) -> None:
@@ -155,6 +161,31 @@ class _Hybrid:
         return [release]
 
 
+PEAK_POINTS = 8
+"""Points per integrator step at which the dense output is searched for the largest |x|."""
+
+
+def _peak_x(sol: Any) -> float:
+    """The largest ``|x|`` of a solution: at its steps and where the cart turns.
+
+    The dense output's ``x_dot`` is evaluated :data:`PEAK_POINTS` times per step; each sign
+    change brackets a turning point, found by Brent's method on the same dense output.
+    """
+    from scipy.optimize import brentq
+
+    ts = np.asarray(sol.t, dtype=float)
+    peak = float(np.max(np.abs(sol.y[0]), initial=0.0))
+    if ts.size < 2:
+        return peak
+    frac = np.arange(PEAK_POINTS) / PEAK_POINTS
+    grid = np.append((ts[:-1, None] + np.diff(ts)[:, None] * frac).ravel(), ts[-1])
+    v = sol.sol(grid)[1]
+    for i in np.flatnonzero(np.sign(v[:-1]) * np.sign(v[1:]) < 0):
+        turn = brentq(lambda t: float(sol.sol(t)[1]), grid[i], grid[i + 1], xtol=1e-12)
+        peak = max(peak, abs(float(sol.sol(turn)[0])))
+    return peak
+
+
 def _grid(duration: float, sample: float) -> Array:
     n = max(1, math.ceil(duration / sample - 1e-9))
     return np.append(np.arange(n) * sample, duration)
@@ -169,8 +200,10 @@ def integrate_rig(params: RigParams, state0: ArrayLike, duration: float, *,
     Parameters
     ----------
     params : RigParams
-    state0 : array_like, shape (n,)
-        Initial state, ``n = state_size(params)``.
+    state0 : array_like, shape (5,), or (4,) when ``L_a == 0``
+        Initial state (:func:`pendolo.physics.rig.rest_state`); with ``L_a == 0`` the
+        current's entry is carried along unchanged and the integrator's error control
+        sees only the four mechanical states.
     duration : float
         Length of the run [s], > 0.
     duty : float
@@ -200,21 +233,28 @@ def integrate_rig(params: RigParams, state0: ArrayLike, duration: float, *,
         raise InputError(f"duration must be > 0 s, got {duration!r}")
     if not (math.isfinite(sample) and sample > 0.0):
         raise InputError(f"sample must be > 0 s, got {sample!r}")
+    check_simulable(params, duration=duration)          # an up-front refusal, not a hang
     if bridge not in BRIDGE_MODES:
         raise InputError(f"bridge must be one of {', '.join(BRIDGE_MODES)}, got {bridge!r}")
-    n = state_size(params)
     y = np.array(state0, dtype=float)
-    if y.shape != (n,):
-        raise InputError(f"state0 must have shape ({n},), got {y.shape}")
+    widths = (4, STATE_SIZE) if params.motor.L_a == 0.0 else (STATE_SIZE,)
+    if y.ndim != 1 or y.size not in widths:
+        raise InputError(f"state0 must have shape ({STATE_SIZE},)"
+                         f"{' or (4,)' if len(widths) == 2 else ''} for L_a = "
+                         f"{params.motor.L_a!r} H, got {y.shape}")
     if not np.all(np.isfinite(y)):
         raise InputError(f"state0 must be finite, got {np.array2string(y)}")
     hyb = _Hybrid(params, duty, disturbance, bridge)
     grid = _grid(duration, sample)
-    out = np.empty((grid.size, n))
+    out = np.empty((grid.size, y.size))
+    n = STATE_SIZE if params.motor.L_a > 0.0 else 4      # the entries that evolve
+    out[:, n:] = y[n:]
+    y = y[:n]
     events: list[StopEvent] = []
     t, mode, nfev = 0.0, 0, 0                 # mode 0 free, +1 / -1 in contact right / left
     if end_stops:
         y, mode = _stop(hyb, y, t, events)
+    peak = abs(float(y[0]))                   # the largest |x| so far
     for _ in range(MAX_SEGMENTS):
         rhs = hyb.free if mode == 0 else hyb.contact(mode)
         evs = (hyb.free_events() if end_stops else []) if mode == 0 else hyb.contact_events(mode)
@@ -223,18 +263,23 @@ def integrate_rig(params: RigParams, state0: ArrayLike, duration: float, *,
                             events=evs or None, dense_output=True)
         nfev += sol.nfev
         _check_finite(sol)
+        peak = max(peak, _peak_x(sol))
         t_end, y_end = float(sol.t[-1]), sol.y[:, -1].copy()
         done = sol.status == 0
         take = (grid >= t) & ((grid < t_end) | (done & (grid <= t_end)))
         if np.any(take):
-            out[take] = sol.sol(grid[take]).T
+            out[take, :n] = sol.sol(grid[take]).T
         if done:
-            out[-1] = y_end
-            return RigRun(grid, out, tuple(events), nfev)
+            out[-1, :n] = y_end
+            peak = max(peak, abs(float(y_end[0])))
+            if end_stops:                      # an event lands within round-off of a stop
+                peak = min(peak, hyb.x_stop)
+            return RigRun(grid, out, tuple(events), nfev, peak)
         t, y = t_end, y_end
         if mode == 0:                          # free_events() is [right, left]
             y[0] = hyb.x_stop if len(sol.t_events[0]) else -hyb.x_stop
             y, mode = _stop(hyb, y, t, events)
+            peak = max(peak, abs(float(y[0])))          # at the stop
         else:
             events.append(StopEvent(t, "right" if mode > 0 else "left", "release", 0.0))
             mode = 0
@@ -264,6 +309,8 @@ class OpenLoopResult:
     bridge: str
     label: str
     """Where the parameters come from, e.g. ``"preset thesis"``."""
+    end_stops: bool = True
+    """Whether the run had the end stops (``pendolo openloop --no-end-stops``: not)."""
 
     @property
     def duration(self) -> float:
@@ -299,8 +346,10 @@ class OpenLoopResult:
 
     @property
     def max_abs_x_m(self) -> float:
-        """Largest distance of the cart from the rail centre [m]."""
-        return float(np.max(np.abs(self.x)))
+        """Largest distance of the cart from the rail centre over the whole run [m]: the
+        stop contacts and the turning points between the samples included
+        (:attr:`RigRun.max_abs_x`)."""
+        return float(max(self.run.max_abs_x, np.max(np.abs(self.x))))
 
     @property
     def end_stop_hit(self) -> bool:
@@ -321,8 +370,9 @@ class OpenLoopResult:
             "cart_displacement_m": self.cart_displacement_m,
             "max_abs_x_m": self.max_abs_x_m,
             "residual_swing_deg": self.residual_swing_deg,
+            "end_stops": self.end_stops,
             "end_stop_hit": self.end_stop_hit,
-            "stop_events": [vars(ev) for ev in self.run.stop_events],
+            "stop_events": [{**vars(ev), "t": round(ev.t, 9)} for ev in self.run.stop_events],
             "x_dot_after_tap_m_s": float(self.run.states[0, 1]),
             "duration_s": self.duration,
             "impulse_Ns": self.impulse,
@@ -406,4 +456,4 @@ def open_loop_tap(params: RigParams, *, duration: float = 60.0, impulse: float =
     state0 = rig_tap(rest_state(params), impulse, params)
     run = integrate_rig(params, state0, duration, bridge=bridge, end_stops=end_stops,
                         sample=sample)
-    return OpenLoopResult(run, params, float(impulse), bridge, label)
+    return OpenLoopResult(run, params, float(impulse), bridge, label, end_stops)

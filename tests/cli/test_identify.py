@@ -95,7 +95,7 @@ def test_rig_text_with_known_b_and_params_after_the_method(logs, capsys):
     out = capsys.readouterr().out
     assert f"parameters {logs / 'true.toml'}" in out                  # --params was used
     assert "R_a " in out and "V_max" in out and "(start 18)" in out
-    assert "\n  b          " not in out and "b = 0.1" in out            # b assumed known
+    assert not re.search(r"\n  b +\d", out) and "b = 0.1" in out     # b assumed known
 
 
 def test_demo_log_to_stdout(capsys):
@@ -141,7 +141,13 @@ def test_bad_csv_is_one_line_exit_2(case, tmp_path, capsys):
     (["friction", "--csv", "{logs}/missing.csv"], ["missing.csv: cannot read CSV file"]),
     (["motor", "--csv", "{logs}/motor.csv", "--voltage", "24"],
      ["either as the column 'V_a' or as the voltage option (--voltage 24)"]),
-    (["motor", "--csv", "{logs}/motor.csv", "--voltage", "0"], ["--voltage must not be 0"]),
+    (["motor", "--csv", "{logs}/motor.csv", "--voltage", "0"],
+     ["--voltage must be nonzero with |V| <= 10000 V", "got 0.0"]),
+    (["motor", "--csv", "{logs}/motor.csv", "--voltage=-1e6"],
+     ["--voltage must be nonzero with |V| <= 10000 V (of the sign of the speeds), got "
+      "-1000000.0"]),
+    (["rig", "--csv", "{logs}/rig.csv", "--known-b", "1e3"],
+     ["--known-b must be >= 0 N s/m and <= 100 N s/m, got 1000.0"]),
     (["motor", "--csv", "{logs}/motor.csv", "--start", "5", "--stop", "2"],
      ["--start must be < --stop, got 5.0 and 2.0"]),
     (["friction", "--csv", "{logs}/friction.csv", "--stop", "nan"],
@@ -245,3 +251,41 @@ def test_bad_fit_option_is_one_line_exit_2(options, parts, logs, capsys):
     line = error_line(["identify", "rig", "--csv", str(logs / "rig.csv"), *options], capsys)
     for part in parts:
         assert part in line
+
+
+def test_rig_table_columns_line_up(dry_log, capsys):
+    # the review's table: a 7-digit F_c (1.70122e-10) pushed its unit and error right
+    assert main(["identify", "rig", "--csv", str(dry_log), "--fit",
+                 "R_a,b,V_max,F_c,dead_band,offset"]) == 0
+    out = capsys.readouterr().out
+    rows = [line for line in out.splitlines()
+            if re.match(r"  (R_a|b|V_max|F_c|dead_band|b \+ D_emf|G) ", line)]
+    assert len(rows) == 7
+    for mark in ("+- ", "95 % ["):
+        assert len({row.index(mark) for row in rows}) == 1, (mark, rows)
+    units = {row.index(" " + unit + " ", 12) for row, unit in
+             zip(rows, ("Ohm", "N s/m", "V", "N", "1", "N s/m", "N"), strict=True)}
+    assert len(units) == 1, rows
+
+
+def test_an_undetermined_estimate_is_said_so_in_text(logs, capsys):
+    # no dry friction in the log: the width v_c of its tanh is not determined by it
+    assert main(["identify", "rig", "--csv", str(logs / "rig.csv"), "--fit",
+                 "R_a,b,V_max,F_c,v_c,offset"]) == 0
+    out, err = capsys.readouterr()
+    assert err == "" and "nan" not in out
+    v_c = next(line for line in out.splitlines() if line.startswith("  v_c "))
+    assert "+- ?" in v_c and "not determined by the log" in v_c and "inf" not in v_c
+    assert "warning: the log does not determine v_c" in out
+
+
+def test_help_states_the_ranges(capsys):
+    for argv, parts in ((["motor"], ["nonzero, |V| <= 10000", "sign of the speeds"]),
+                        (["rig"], ["[N s/m], 0 to 100"]),
+                        (["demo-log"], ["with -o: print one JSON document",
+                                        "without -o the CSV itself goes to standard"])):
+        with pytest.raises(SystemExit):
+            main(["identify", *argv, "--help"])
+        out = " ".join(capsys.readouterr().out.split())       # argparse wraps the lines
+        for part in parts:
+            assert part in out, (argv, part)

@@ -119,3 +119,40 @@ def test_heavy_imports_stay_lazy():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_without_end_stops_the_text_says_they_are_off(capsys):
+    assert main(["openloop", "--impulse", "3", "--duration", "5", "--no-end-stops"]) == 0
+    line = capsys.readouterr().out.splitlines()[-1]
+    assert line.startswith("  largest |x|")
+    assert "end stops off: the cart ran past the rail's ends at +-19.5 cm" in line
+    assert "not reached" not in line
+    assert main(["openloop", "--impulse", "3", "--duration", "5", "--no-end-stops",
+                 "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["end_stops"] is False and d["end_stop_hit"] is False and d["stop_events"] == []
+    assert d["max_abs_x_m"] > 0.195
+
+
+def test_the_largest_x_includes_the_stop_contact(capsys):
+    # a 100 N s tap hits the right stop within 2 ms, between two 10 ms samples
+    assert main(["openloop", "--impulse", "100", "--duration", "5", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["end_stop_hit"] is True and d["end_stops"] is True
+    assert d["max_abs_x_m"] == 0.195                     # the stop, exactly: rail 0.39 m / 2
+    assert d["stop_events"][0]["t"] == round(d["stop_events"][0]["t"], 9)
+    assert main(["openloop", "--impulse", "100", "--duration", "5"]) == 0
+    assert "19.500 cm (end stops at +-19.5 cm: reached)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("impulse", [0.3, -0.7])
+def test_the_largest_x_is_the_turning_point_between_samples(impulse):
+    # the reference: the same run sampled 100 times finer (the dense output at 0.1 ms)
+    coarse = open_loop_tap(preset(), duration=3.0, impulse=impulse, end_stops=False)
+    fine = open_loop_tap(preset(), duration=3.0, impulse=impulse, end_stops=False,
+                         sample=1e-4)
+    reference = float(np.max(np.abs(fine.x)))
+    assert coarse.max_abs_x_m >= float(np.max(np.abs(coarse.x)))
+    # a peak is within (x'' dt^2 / 8 ~ 1e-8 m at dt = 0.1 ms) of the fine samples' largest
+    assert coarse.max_abs_x_m == pytest.approx(reference, abs=1e-7)
+    assert coarse.max_abs_x_m >= reference - 1e-12

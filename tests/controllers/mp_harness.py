@@ -22,7 +22,7 @@ RUNNER = TOOLS / "run.mjs"
 ENTRY = (TOOLS / "node_modules" / "@micropython" / "micropython-webassembly-pyscript"
          / "micropython.mjs")
 PACKAGE = REPO / "src" / "pendolo" / "controllers"
-BOARD_FILES = ("__init__.py", "base.py", "pid.py", "cascade.py")
+BOARD_FILES = ("__init__.py", "base.py", "supervisor.py", "pid.py", "cascade.py", "lqg.py")
 """What the board gets of ``pendolo.controllers`` (``gains.py`` is CPython-only)."""
 
 __all__ = ["BOARD_FILES", "PACKAGE", "ensure_micropython", "run_cpython", "run_micropython"]

@@ -100,9 +100,11 @@ def test_board_files_use_only_what_micropython_has(name: str) -> None:
         if isinstance(node, ast.Import):
             assert {a.name for a in node.names} <= ALLOWED_IMPORTS, ast.dump(node)
         elif isinstance(node, ast.ImportFrom):
-            # relative imports of the board files; gains only behind the MicroPython guard
+            # relative imports of the board files; gains and build only behind the
+            # MicroPython guard
             assert node.level == 1, ast.dump(node)
-            assert node.module in {"base", "pid", "cascade", "gains"}, node.module
+            assert node.module in {m.removesuffix(".py") for m in BOARD_FILES} | {
+                "gains", "build"}, node.module
         elif isinstance(node, ast.JoinedStr):
             pytest.fail(f"{name}:{node.lineno}: f-string (a MicroPython build option)")
         elif isinstance(node, ast.Name):

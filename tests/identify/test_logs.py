@@ -145,7 +145,7 @@ def test_rig_log_errors(text, message):
 
 
 def test_rig_log_missing_column():
-    text = "t,duty,x_ticks\n" + "".join(f"{k},0,0\n" for k in range(25))
+    text = "t,duty,x_ticks\n" + "".join(f"{0.01 * k},0,0\n" for k in range(25))
     with pytest.raises(InputError, match=r"missing column 'phi_ticks' \(columns found: t, "):
         read_rig_log(table(text))
 

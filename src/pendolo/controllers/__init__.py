@@ -1,21 +1,40 @@
-"""Controllers that mirror the firmware: the thesis' PID, its double loop and a supervisor.
+"""Controllers that mirror the firmware: a supervisor around control laws, the thesis' PID.
 
-``base``, ``pid`` and ``cascade`` are plain Python that MicroPython runs unchanged (the
-board imports this package too); ``gains`` (TOML gain sets) needs CPython and is left out
-under MicroPython.
+Every controller is a :class:`Supervisor` (modes, START/RESET, limit-switch, fall and
+stall checks) around a :class:`Law` (the thesis' double loop :class:`CascadeLaw`, ...);
+:func:`build` makes one from a spec string such as ``cascade:tuned``.
+
+``base``, ``supervisor``, ``pid`` and ``cascade`` are plain Python that MicroPython runs
+unchanged (the board imports this package too); ``gains`` (TOML gain sets) and ``build``
+(spec strings) need CPython and are left out under MicroPython.
 """
 
 import sys
 
-from .base import Controller, Measurement
-from .cascade import CALIBRATE, FAULT, IDLE, MODES, RUN, CascadeController
+from .base import (
+    FAULT_FALL,
+    FAULT_KINDS,
+    FAULT_LIMIT_SWITCH,
+    FAULT_STALL,
+    Controller,
+    Law,
+    Measurement,
+    Status,
+)
+from .cascade import CascadeController, CascadeLaw
 from .pid import AUTO, MANUAL, PID, SCALINGS
+from .supervisor import CALIBRATE, FAULT, IDLE, MODES, RUN, Supervisor
 
 __all__ = [
     "AUTO",
     "CALIBRATE",
     "FAULT",
+    "FAULT_FALL",
+    "FAULT_KINDS",
+    "FAULT_LIMIT_SWITCH",
+    "FAULT_STALL",
     "GAIN_PRESETS",
+    "LAWS",
     "IDLE",
     "MANUAL",
     "MODES",
@@ -23,13 +42,19 @@ __all__ = [
     "RUN",
     "SCALINGS",
     "CascadeController",
+    "CascadeLaw",
     "Controller",
     "GainSet",
+    "Law",
     "Measurement",
+    "Status",
+    "Supervisor",
+    "build",
     "build_cascade",
     "gain_preset",
     "load_gains",
 ]
 
 if sys.implementation.name != "micropython":
+    from .build import LAWS, build
     from .gains import GAIN_PRESETS, GainSet, build_cascade, gain_preset, load_gains

@@ -1,4 +1,4 @@
-"""The board's controller interface: ``reset()``, then ``step(measurement) -> duty`` every T_s.
+"""The board's controller interface: ``reset()``, ``step(measurement) -> duty``, ``status``.
 
 Sign conventions (thesis ch. 6; docs/model.md, "Conventions")
 ------------------------------------------------------------
@@ -16,7 +16,8 @@ This file must stay plain Python that MicroPython runs unchanged (see ``pid.py``
 
 # ruff: noqa: UP031  (%-formatting: every MicroPython port has it; f-strings are a build option)
 
-__all__ = ["Controller", "Measurement"]
+__all__ = ["FAULT_FALL", "FAULT_KINDS", "FAULT_LIMIT_SWITCH", "FAULT_STALL", "Controller", "Law",
+           "Measurement", "Status"]
 
 
 class Measurement:
@@ -67,16 +68,104 @@ class Measurement:
                 " start=%r, reset=%r)" % self._fields())
 
 
+FAULT_LIMIT_SWITCH = "limit_switch"
+"""Fault kind: a limit switch closed in CALIBRATE or RUN."""
+FAULT_FALL = "fall"
+"""Fault kind: the law's notion of "fallen" held (default: ``|phi|`` past the fall limit)."""
+FAULT_STALL = "stall"
+"""Fault kind: the cart's count did not change for a while at a high duty."""
+FAULT_KINDS = (FAULT_LIMIT_SWITCH, FAULT_FALL, FAULT_STALL)
+
+
+class Status:
+    """What a controller reports of itself after each sample.
+
+    One record per controller, updated in place every sample (the board allocates
+    nothing per sample); copy what you want to keep, e.g. with :meth:`snapshot`.
+
+    Attributes
+    ----------
+    mode : str
+        The supervisor's mode (``IDLE``, ``CALIBRATE``, ``RUN``, ``FAULT``), or in RUN the
+        law's own mode when it has several (e.g. a swing-up's).
+    fault : str or None
+        The kind of the fault, one of :data:`FAULT_KINDS`, in FAULT; ``None`` otherwise.
+        A constant to compare with, never text to parse.
+    detail : str or None
+        One line for people saying why the controller faulted; ``None`` otherwise.
+    telemetry : dict
+        Named numbers the law wants recorded (e.g. the cascade's ``phi_setpoint_ticks``);
+        the names are fixed when the law is built.
+    """
+
+    def __init__(self, mode, telemetry=None):
+        self.mode = mode
+        self.fault = None
+        self.detail = None
+        self.telemetry = telemetry if telemetry is not None else {}
+
+    def snapshot(self):
+        """An independent copy of the record as it is now."""
+        s = Status(self.mode, dict(self.telemetry))
+        s.fault = self.fault
+        s.detail = self.detail
+        return s
+
+    def __repr__(self):
+        return ("Status(mode=%r, fault=%r, detail=%r, telemetry=%r)"
+                % (self.mode, self.fault, self.detail, self.telemetry))
+
+
+class Law:
+    """A control law the :class:`~pendolo.controllers.supervisor.Supervisor` runs in RUN.
+
+    The supervisor owns the modes, the calibration and the safety checks; a law only maps
+    the counts relative to the calibration zero to a duty. Subclasses set :attr:`T_s`
+    and :attr:`telemetry` and implement :meth:`reset` and :meth:`step`.
+    """
+
+    T_s = 0.0
+    """The sample period [s] the law was built for."""
+
+    mode = None
+    """The law's own mode, reported as the controller's mode in RUN; ``None``: ``RUN``."""
+
+    def __init__(self):
+        self.telemetry = {}
+
+    def reset(self):
+        """Forget the past: called at RESET and when a calibration completes."""
+        raise NotImplementedError("reset() is not implemented by " + type(self).__name__)
+
+    def step(self, x, phi):
+        """One sample in RUN: cart ``x`` and rod ``phi`` [ticks] from the calibration
+        zero (``phi`` 0 upright, positive leaning left); return the duty in [-1, 1]."""
+        raise NotImplementedError("step() is not implemented by " + type(self).__name__)
+
+    def fallen(self, phi, limit_ticks):
+        """Whether the rod at ``phi`` [ticks] counts as fallen, for this law.
+
+        Default: ``|phi| > limit_ticks`` (the supervisor's fall limit). A law that
+        starts with the rod hanging (a swing-up) says otherwise.
+        """
+        return abs(phi) > limit_ticks
+
+
 class Controller:
-    """The interface every board-side controller has.
+    """The interface every board-side controller has (a protocol, documented here).
 
     Call :meth:`reset` once, then :meth:`step` once per sample period ``T_s`` [s] with
     the sample's :class:`Measurement`; it returns the duty in [-1, 1] to apply until the
-    next sample. The sample period is fixed at construction and never read from a clock.
+    next sample, and :attr:`status` tells the mode, the fault kind and the telemetry. The
+    sample period is fixed at construction and never read from a clock.
+    :class:`~pendolo.controllers.supervisor.Supervisor` is the implementation.
     """
 
     T_s = 0.0
     """The sample period [s] the controller was built for."""
+
+    status = Status("IDLE")
+    """The record of the last sample (see :class:`Status`)."""
 
     def reset(self):
         """Return to the initial state (as after construction)."""

@@ -13,6 +13,7 @@ Three methods, each a fit to a CSV log (docs/identification.md):
 
 :mod:`~pendolo.identify.logs` reads and validates the logs,
 :mod:`~pendolo.identify.rigmodel` simulates a rig log and measures its noise,
+:mod:`~pendolo.identify.rigcheck` refuses, before the fit, a rig log it cannot use,
 :mod:`~pendolo.identify.demo` generates logs from the simulator.
 """
 

@@ -29,7 +29,7 @@ from pendolo.experiments import integrate_rig
 from pendolo.identify.logs import Table, format_csv, parse_table
 from pendolo.params import RigParams
 from pendolo.physics.motor import steady_state_speed
-from pendolo.physics.rig import rest_state, rig_tap
+from pendolo.physics.rig import check_simulable, rest_state, rig_tap
 from pendolo.physics.sensors import RigEncoders, quantize
 
 __all__ = [
@@ -250,10 +250,13 @@ def rig_demo_log(params: RigParams, *, amplitude: float = 0.1, sample: float = 0
     """
     if not 0.0 < amplitude <= 1.0:
         raise ValueError(f"amplitude must be > 0 and <= 1, got {amplitude!r}")
+    lengths = [max(1, round(seg.duration / sample)) for seg in segments]
+    # the whole run up front (each segment is checked again, over its own length), and
+    # the fixed-step RK4 that fits the log (simulate_log) over one sample
+    check_simulable(params, T_s=sample, duration=sample * sum(lengths))
     y = rest_state(params, theta=0.0)
     states, duty, bridge = [], [], []
-    for seg in segments:
-        m = max(1, round(seg.duration / sample))
+    for seg, m in zip(segments, lengths, strict=True):
         d = float(np.clip(seg.duty * amplitude, -1.0, 1.0)) if seg.bridge == "brake" else 0.0
         run = integrate_rig(params, y, m * sample, duty=d, bridge=seg.bridge, sample=sample)
         if run.stop_events:

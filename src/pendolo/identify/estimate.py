@@ -28,6 +28,9 @@ Array = NDArray[np.float64]
 LEVEL = 0.95
 """Confidence level of every interval."""
 
+MAX_LOG_HALF = 700.0
+"""Largest half-width of a log-space interval: ``exp(700) = 1e304``, near a float's end."""
+
 RCOND = 1e-12
 """Singular values of ``J`` below ``RCOND`` times the largest mark a direction unknown."""
 
@@ -121,9 +124,14 @@ class Estimate:
 
     @classmethod
     def linear(cls, name: str, value: float, se: float, dof: int, unit: str) -> Estimate:
-        """An estimate with the symmetric t interval ``value +- t se``."""
+        """An estimate with the symmetric t interval ``value +- t se``.
+
+        A standard error that is not a finite number (an undetermined direction) is inf.
+        """
         value, se = float(value), float(se)
-        half = t_quantile(dof) * se if math.isfinite(se) else math.inf
+        if not math.isfinite(se):
+            se = math.inf
+        half = t_quantile(dof) * se
         return cls(name, value, se, (value - half, value + half), unit)
 
     @classmethod
@@ -132,12 +140,14 @@ class Estimate:
         """A positive estimate fitted in log space.
 
         The standard error is ``value se_log`` (first order); the interval is the t
-        interval of ``log value`` mapped back, so it never reaches 0.
+        interval of ``log value`` mapped back, so it never reaches 0. A ``se_log`` that
+        is not finite, or so large that the interval's end overflows, is undetermined:
+        ``se = inf``, interval ``(0, inf)``.
         """
         value, se_log = float(value), float(se_log)
-        if not math.isfinite(se_log):
+        half = t_quantile(dof) * se_log if math.isfinite(se_log) else math.inf
+        if not half < MAX_LOG_HALF:
             return cls(name, float(value), math.inf, (0.0, math.inf), unit)
-        half = t_quantile(dof) * se_log
         return cls(name, float(value), float(value * se_log),
                    (value * math.exp(-half), value * math.exp(half)), unit)
 

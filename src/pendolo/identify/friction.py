@@ -42,6 +42,14 @@ __all__ = ["FrictionFit", "coast_down", "coast_position"]
 
 Array = NDArray[np.float64]
 
+MAX_TIME = 1e9
+"""Largest time magnitude [s] :func:`coast_down` takes: above any log's
+(:data:`pendolo.identify.logs.LIMITS`), far below where its sums of squares overflow."""
+
+MAX_POSITION = 1e9
+"""Largest position magnitude [m] :func:`coast_down` takes (a log's ``x_ticks`` reach
+1e12 ticks, 1e7 m)."""
+
 
 def coast_position(s: ArrayLike, x0: float, v0: float, lam: float) -> Array:
     """The exponential coast-down position [m].
@@ -146,6 +154,12 @@ def coast_down(t: ArrayLike, x: ArrayLike, params: RigParams, *,
     -------
     FrictionFit
 
+    Raises
+    ------
+    InputError
+        For a log that does not determine ``b``: a cart that never moves, or samples
+        whose times or positions leave the decay rate undetermined.
+
     Notes
     -----
     The momentum balance of the module docstring, ``x_c = a + v0 s - lambda I(s)`` with
@@ -169,6 +183,15 @@ def coast_down(t: ArrayLike, x: ArrayLike, params: RigParams, *,
     if t_.ndim != 1 or t_.shape != x_.shape or t_.size < 4:
         raise InputError(f"t and x must have the same shape (n,) with n >= 4, got "
                          f"{t_.shape} and {x_.shape}")
+    # bounded so that no sum of squares below overflows
+    if not (np.all(np.abs(t_) <= MAX_TIME) and np.all(np.abs(x_) <= MAX_POSITION)):
+        raise InputError(f"t must be within +-{MAX_TIME:g} s and x within "
+                         f"+-{MAX_POSITION:g} m, every one finite")
+    if np.any(np.diff(t_) <= 0.0):
+        raise InputError("t must increase strictly")
+    if np.ptp(x_) == 0.0:
+        raise InputError(f"the cart must move in a coast-down, got x = {x_[0]:.6g} m in all "
+                         f"{x_.size} samples: is the encoder connected, the push in the log?")
     cp = effective_cartpole(params)
     M_tot = cp.M + cp.m
     xc = x_
@@ -183,13 +206,19 @@ def coast_down(t: ArrayLike, x: ArrayLike, params: RigParams, *,
     coef, *_ = np.linalg.lstsq(A, xc, rcond=None)
     r = A @ coef - xc
     cov, dof = covariance(A, r)
-    _, v0, lam = coef
+    v0, lam = float(coef[1]), float(coef[2])
     se = np.sqrt(np.diag(cov))
+    if not np.all(np.isfinite(se)):
+        raise InputError(f"the log does not determine b: the decay rate's standard error is "
+                         f"infinite ({x_.size} samples over {s[-1]:.3g} s, the cart moving "
+                         f"{np.ptp(x_):.3g} m); log the coasting cart over more samples")
     b_rotor = reflected_damping(params.motor)
+    # tau = 1/lambda, se(tau) = se(lambda)/lambda^2: Python floats give inf, not a warning
     tau = 1.0 / lam if lam != 0.0 else math.inf
+    se_tau = float(se[2]) / lam / lam if lam != 0.0 else math.inf
     return FrictionFit(
         b=Estimate.linear("b", lam * M_tot - b_rotor, M_tot * se[2], dof, "N s/m"),
-        tau=Estimate.linear("tau", tau, se[2] * tau**2, dof, "s"),
+        tau=Estimate.linear("tau", tau, se_tau, dof, "s"),
         v0=Estimate.linear("v0", v0, se[1], dof, "m/s"),
         M_total=M_tot, b_rotor=b_rotor, centre_of_mass=theta is not None, n=t_.size,
         dof=dof, residual_rms=float(np.sqrt(np.mean(r**2))), duration=float(s[-1]))

@@ -15,7 +15,13 @@ Conventions, stated once for the logs (docs/identification.md has the tables):
 - in a rig log, row ``k`` holds the counts read at ``t_k`` and the duty the board
   applied from ``t_k`` to ``t_{k+1}`` (zero-order hold, thesis ch. 17); ``bridge`` is
   ``brake`` (driving; duty 0 shorts the armature) or ``coast`` (bridge disabled, duty
-  ignored), default ``brake``.
+  ignored), default ``brake``;
+- every number is bounded by its column's kind (:data:`LIMITS`): times within
+  +-1e6 s (11 days), counts within +-1e12 ticks, positions within +-1e6 m, speeds
+  within +-1e6 rad/s or rev/s, voltages within +-1e4 V (as ``--voltage``); a rig
+  log's sample intervals lie in [:data:`MIN_RIG_INTERVAL`, :data:`MAX_RIG_INTERVAL`],
+  a board's loop. Far beyond these a value is a wrong column or unit, and the fits'
+  arithmetic would overflow.
 
 Every error is an :class:`~pendolo.errors.InputError` whose one-line message names the
 file, the line, the column, the rule and the value.
@@ -34,10 +40,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pendolo.errors import InputError
-from pendolo.params import SensorParams
+from pendolo.identify.motor import K_MAX, MAX_RATIO, MAX_SPEED, MAX_VOLTAGE
+from pendolo.params import T_S_MAX, SensorParams
 
 __all__ = [
     "BRIDGE_VALUES",
+    "LIMITS",
+    "MAX_RIG_INTERVAL",
+    "MAX_VOLTAGE",
+    "MIN_RIG_INTERVAL",
     "CoastLog",
     "RigLog",
     "SpeedLog",
@@ -58,6 +69,17 @@ BRIDGE_VALUES = ("brake", "coast")
 MIN_SPEED_ROWS = 3
 MIN_COAST_ROWS = 10
 MIN_RIG_ROWS = 20
+
+LIMITS: dict[str, float] = {"s": 1e6, "ticks": 1e12, "m": 1e6, "rad/s": MAX_SPEED,
+                            "rev/s": 1e6, "V": MAX_VOLTAGE}
+"""Largest magnitude of a logged number, by its column's unit."""
+
+MIN_RIG_INTERVAL = 1e-5
+"""Shortest sample interval [s] of a rig log (a 100 kHz loop)."""
+
+MAX_RIG_INTERVAL = T_S_MAX
+"""Longest sample interval [s] of a rig log: the longest sample period of the board's
+loop (:data:`pendolo.params.T_S_MAX`); the fit simulates every interval."""
 
 
 @dataclass(frozen=True)
@@ -98,11 +120,19 @@ class Table:
         j = self.names.index(name)
         return [(line, row[j]) for line, row in zip(self.lines, self.rows, strict=True)]
 
-    def numbers(self, name: str, *, lo: float = -math.inf, hi: float = math.inf,
+    def numbers(self, name: str, *, lo: float | None = None, hi: float | None = None,
                 nonzero: bool = False, unit: str = "") -> Array:
-        """Column ``name`` as finite floats in ``[lo, hi]``."""
-        out = np.empty(len(self.rows))
+        """Column ``name`` as finite floats in ``[lo, hi]``.
+
+        Default bounds ``-+LIMITS[unit]`` (:data:`LIMITS`), else unbounded.
+        """
+        limit = LIMITS.get(unit, math.inf)
+        bounded = lo is not None or hi is not None
+        lo = -limit if lo is None else lo
+        hi = limit if hi is None else hi
         u = f" {unit}" if unit else ""
+        rule = f">= {lo:g}{u} and <= {hi:g}{u}" if bounded else f"within +-{limit:g}{u}"
+        out = np.empty(len(self.rows))
         for i, (line, text) in enumerate(self._field(name)):
             where = f"{self.source}: line {line}, column {name!r}"
             try:
@@ -112,8 +142,7 @@ class Table:
             if not math.isfinite(value):
                 raise InputError(f"{where}: must be a finite number, got {text!r}")
             if not lo <= value <= hi:
-                raise InputError(f"{where}: must be >= {lo:g}{u} and <= {hi:g}{u}, "
-                                 f"got {text!r}")
+                raise InputError(f"{where}: must be {rule}, got {text!r}")
             if nonzero and value == 0.0:
                 raise InputError(f"{where}: must not be 0, got {text!r}")
             out[i] = value
@@ -129,16 +158,34 @@ class Table:
             out.append(text)
         return out
 
-    def times(self) -> Array:
-        """Column ``t`` [s]: finite and strictly increasing."""
+    def times(self, interval: tuple[float, float] | None = None) -> Array:
+        """Column ``t`` [s]: finite and strictly increasing.
+
+        Parameters
+        ----------
+        interval : (float, float), optional
+            The least and the largest sample interval [s] allowed.
+        """
         t = self.numbers("t", unit="s")
-        bad = np.flatnonzero(np.diff(t) <= 0.0)
+        dt = np.diff(t)
+        j = self.names.index("t")
+        bad = np.flatnonzero(dt <= 0.0)
         if bad.size:
             i = int(bad[0]) + 1
-            j = self.names.index("t")
             raise InputError(f"{self.source}: line {self.lines[i]}, column 't': time must "
                              f"increase strictly, got {self.rows[i][j]} s after "
                              f"{self.rows[i - 1][j]} s")
+        if interval is not None:
+            slack = 1e-9                   # times written in decimal: 0.4 - 0.3 > 0.1
+            bad = np.flatnonzero((dt < interval[0] * (1.0 - slack)) |
+                                 (dt > interval[1] * (1.0 + slack)))
+            if bad.size:
+                i = int(bad[0]) + 1
+                raise InputError(
+                    f"{self.source}: line {self.lines[i]}, column 't': the sample interval "
+                    f"must be >= {interval[0]:g} s and <= {interval[1]:g} s (a board's "
+                    f"loop), got {dt[i - 1]:.3g} s ({self.rows[i][j]} s after "
+                    f"{self.rows[i - 1][j]} s)")
         return t
 
     def window(self, start: float | None, stop: float | None) -> Table:
@@ -263,12 +310,22 @@ def read_speed_log(source: str | Path | Table, *, voltage: float | None = None,
         raise InputError(f"{tab.source}: missing the armature voltage: give a column 'V_a' "
                          f"[V] or the voltage option (--voltage V)")
     else:
+        if not (math.isfinite(voltage) and 0.0 < abs(voltage) <= MAX_VOLTAGE):
+            raise InputError(f"the voltage option (--voltage) must be nonzero with |V| <= "
+                             f"{MAX_VOLTAGE:g} V, got {voltage!r}")
         V_a = np.full(len(tab), float(voltage))
     for i in range(len(tab)):
-        if V_a[i] * omega[i] < 0.0:
-            raise InputError(f"{tab.source}: line {tab.lines[i]}, column {col!r}: the speed "
-                             f"must have the sign of V_a = {V_a[i]:g} V, got "
-                             f"{tab.rows[i][tab.names.index(col)]!r}")
+        V, w, text = float(V_a[i]), float(omega[i]), tab.rows[i][tab.names.index(col)]
+        where = f"{tab.source}: line {tab.lines[i]}, column {col!r}"
+        if V * w < 0.0:
+            raise InputError(f"{where}: the speed must have the sign of V_a = {V:g} V, got "
+                             f"{text!r}")
+        if abs(V) > MAX_RATIO * abs(w):
+            least = abs(V) / MAX_RATIO / (1.0 if col == "omega" else 2.0 * math.pi)
+            raise InputError(f"{where}: the speed must be >= |V_a| / ({MAX_RATIO:g} V s/rad) "
+                             f"= {least:.3g} {unit} at V_a = {V:g} V (no motor constant <= "
+                             f"{K_MAX:g} V s/rad, the range of motor.K, turns slower), got "
+                             f"{text!r}")
     return SpeedLog(t, omega, V_a, tab.has("V_a"))
 
 
@@ -346,7 +403,7 @@ def read_rig_log(source: str | Path | Table) -> RigLog:
     """
     tab = _table(source)
     tab.require_rows(MIN_RIG_ROWS)
-    t = tab.times()
+    t = tab.times(interval=(MIN_RIG_INTERVAL, MAX_RIG_INTERVAL))
     duty = tab.numbers("duty", lo=-1.0, hi=1.0)
     if tab.has("bridge"):
         coast = np.array([w == "coast" for w in tab.words("bridge", BRIDGE_VALUES)])

@@ -14,12 +14,16 @@ so with known ``R_a`` and rotor friction ``beta`` the constant solves::
 
 the root that tends to ``rho`` as ``beta -> 0`` (the other, ``R_a beta / rho``, is a
 motor whose friction absorbs almost all its torque). With ``beta = 0``, ``K = rho``.
+
+Since ``rho / 2 <= K <= rho``, a sample with ``V_a / Omega`` above twice the largest
+motor constant of :class:`~pendolo.params.MotorParams` (:data:`MAX_RATIO`) has no motor
+constant in range: a speed column in the wrong unit, or a motor that did not turn.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
@@ -27,8 +31,22 @@ from numpy.typing import ArrayLike
 
 from pendolo.errors import InputError
 from pendolo.identify.estimate import Estimate, t_quantile
+from pendolo.params import MotorParams
 
-__all__ = ["MotorFit", "k_from_ratio", "motor_constant"]
+__all__ = ["K_MAX", "MAX_RATIO", "MAX_SPEED", "MAX_VOLTAGE", "MotorFit", "k_from_ratio",
+           "motor_constant"]
+
+MAX_SPEED = 1e6
+"""Largest speed magnitude [rad/s] of a sample (a log's ``omega``, :mod:`~.logs`)."""
+
+MAX_VOLTAGE = 1e4
+"""Largest armature voltage magnitude [V]: a log's ``V_a`` and ``--voltage``."""
+
+K_MAX: float = next(f.metadata["hi"] for f in fields(MotorParams) if f.name == "K")
+"""Largest motor constant [V s/rad] of :class:`~pendolo.params.MotorParams`: 10."""
+
+MAX_RATIO = 2.0 * K_MAX
+"""Largest ``V_a / Omega`` [V s/rad] a motor constant in range gives (``K >= rho / 2``)."""
 
 
 def k_from_ratio(rho: float, R_a: float, beta: float) -> float:
@@ -41,7 +59,10 @@ def k_from_ratio(rho: float, R_a: float, beta: float) -> float:
     >>> round(k_from_ratio(23.7 / 259.201, 24.9, 0.0), 5)        # thesis ch. 9
     0.09143
     """
-    disc = rho**2 - 4.0 * R_a * beta
+    disc = rho * rho - 4.0 * R_a * beta                 # no OverflowError, unlike rho**2
+    if not (math.isfinite(rho) and rho > 0.0 and math.isfinite(disc)):
+        raise InputError(f"V_a/Omega_0 must be a finite number > 0 V s/rad with a finite "
+                         f"square, got {rho!r}")
     if disc < 0.0:
         raise InputError(f"V_a/Omega_0 = {rho:.6g} V s/rad must be >= 2 sqrt(R_a beta) = "
                          f"{2.0 * math.sqrt(R_a * beta):.6g} V s/rad for a motor constant to "
@@ -111,7 +132,8 @@ def motor_constant(omega: ArrayLike, V_a: ArrayLike, *, R_a: float,
     standard error ``s_rho / sqrt(n)`` and the t interval with ``n - 1`` degrees of
     freedom. ``K(rho)`` is increasing, so the interval of ``K`` is the interval of
     ``rho`` mapped through it, and ``se(K) = se(rho) dK/drho`` with
-    ``dK/drho = K / sqrt(rho^2 - 4 R_a beta)``. A constant voltage error ``dV/V``
+    ``dK/drho = K / sqrt(rho^2 - 4 R_a beta)`` (at the double root ``rho^2 = 4 R_a beta``,
+    where it is infinite, the one-sided ``K(rho + se) - K``). A constant voltage error ``dV/V``
     (the voltmeter's) shifts ``K`` by the same fraction and is not in the interval.
 
     Examples
@@ -125,12 +147,21 @@ def motor_constant(omega: ArrayLike, V_a: ArrayLike, *, R_a: float,
     V = np.broadcast_to(np.asarray(V_a, dtype=float), w.shape)
     if w.ndim != 1 or w.size < 2:
         raise InputError(f"omega must hold >= 2 samples, got shape {w.shape}")
-    if not (np.all(np.isfinite(w)) and np.all(np.isfinite(V))):
-        raise InputError("omega and V_a must be finite")
-    if np.any(w * V <= 0.0):
-        i = int(np.argmax(w * V <= 0.0))
+    w_max, V_max = MAX_SPEED, MAX_VOLTAGE
+    if not (np.all(np.abs(w) <= w_max) and np.all(np.abs(V) <= V_max)):   # nan fails too
+        raise InputError(f"omega must be finite and within +-{w_max:g} rad/s, V_a within "
+                         f"+-{V_max:g} V")
+    opposite = (w == 0.0) | (V == 0.0) | (np.signbit(w) != np.signbit(V))
+    if np.any(opposite):
+        i = int(np.argmax(opposite))
         raise InputError(f"sample {i}: omega must be nonzero and of the sign of V_a, got "
                          f"omega = {w[i]!r} rad/s at V_a = {V[i]!r} V")
+    slow = np.abs(V) > MAX_RATIO * np.abs(w)            # V_a / omega, without overflow
+    if np.any(slow):
+        i = int(np.argmax(slow))
+        raise InputError(f"sample {i}: V_a/omega must be <= {MAX_RATIO:g} V s/rad (twice "
+                         f"the largest motor.K, {K_MAX:g} V s/rad), got omega = {w[i]!r} "
+                         f"rad/s at V_a = {V[i]!r} V")
     for name, value in (("R_a", R_a), ("beta", beta)):
         if not (math.isfinite(value) and value >= 0.0):
             raise InputError(f"{name} must be >= 0, got {value!r}")
@@ -140,11 +171,15 @@ def motor_constant(omega: ArrayLike, V_a: ArrayLike, *, R_a: float,
     se_rho = float(np.std(rho_i, ddof=1) / math.sqrt(n))
     half = t_quantile(n - 1) * se_rho
     K = k_from_ratio(rho, R_a, beta)
-    root = math.sqrt(rho**2 - 4.0 * R_a * beta)
-    dK = K / root if root > 0.0 else math.inf                # dK / drho
+    root = math.sqrt(rho * rho - 4.0 * R_a * beta)
+    if se_rho == 0.0:                                        # identical samples
+        se_K = 0.0
+    elif root > 0.0:
+        se_K = K / root * se_rho                             # dK/drho se(rho)
+    else:                                                    # the double root: dK/drho = inf
+        se_K = k_from_ratio(rho + se_rho, R_a, beta) - K
     lo = k_from_ratio(max(rho - half, 2.0 * math.sqrt(R_a * beta)), R_a, beta)
-    K_est = Estimate("K", K, dK * se_rho, (lo, k_from_ratio(rho + half, R_a, beta)),
-                     "V s/rad")
+    K_est = Estimate("K", K, se_K, (lo, k_from_ratio(rho + half, R_a, beta)), "V s/rad")
     return MotorFit(K=K_est,
                     ratio=Estimate("V_a/Omega", rho, se_rho, (rho - half, rho + half),
                                    "V s/rad"),

@@ -38,12 +38,21 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from pendolo.errors import InputError
+from pendolo.errors import InputError, ParameterError
 from pendolo.identify.estimate import Estimate, covariance
 from pendolo.identify.logs import RigLog
+from pendolo.identify.rigcheck import (
+    MIN_REST_ROWS,
+    MIN_SEGMENT_ROWS,
+    OFFSET,
+    check_budget,
+    check_identifiable,
+    values_text,
+)
 from pendolo.identify.rigmodel import (
     FITTABLE,
     NoiseFloor,
+    longest_interval,
     noise_floor,
     simulate_log,
     step_for,
@@ -51,6 +60,7 @@ from pendolo.identify.rigmodel import (
 )
 from pendolo.params import RigParams
 from pendolo.physics.motor import back_emf_damping, force_per_volt
+from pendolo.physics.rig import check_simulable
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -62,15 +72,6 @@ __all__ = ["DEFAULT_FIT", "FIT_CHOICES", "MIN_REST_ROWS", "MIN_SEGMENT_ROWS",
 
 Array = NDArray[np.float64]
 
-MIN_SEGMENT_ROWS = 10
-"""Least number of coast rows (for ``b``) and of driven rows (for ``V_max``)."""
-
-MIN_REST_ROWS = 5
-"""Least number of rest rows to take the offsets from them, or to estimate the noise."""
-
-OFFSET = "offset"
-"""The name, in a fit set, of the counts' two offsets."""
-
 DEFAULT_FIT = ("R_a", "b", "V_max", OFFSET)
 """What :func:`fit_rig` fits unless told otherwise."""
 
@@ -80,6 +81,10 @@ RESIDUAL_RATIO = 2.0
 """A residual RMS above this many times what noise and quantisation explain is a warning."""
 
 WEIGHT_FLOOR = 0.05
+
+BOUND_TOL = 1e-5
+"""A searched variable this many of its scales from a bound ended on it (the optimiser
+keeps its iterates just inside, so its own ``active_mask`` may miss one)."""
 """Smallest residual RMS [ticks] an encoder's weight divides by."""
 
 
@@ -200,8 +205,9 @@ class RigFit:
             "derived": {k: e.as_dict() for k, e in self.derived.items()},
             "start": self.start,
             "known_b": self.known_b,
-            "correlation": {f"{a}-{b}": float(self.correlation[i, j])
-                            for i, a in enumerate(names) for j, b in enumerate(names) if i < j},
+            "correlation": {f"{a}-{b}": float(self.correlation[i, j])     # determined pairs
+                            for i, a in enumerate(names) for j, b in enumerate(names)
+                            if i < j and math.isfinite(self.correlation[i, j])},
             "offset_ticks": {"x": self.offsets[0], "phi": self.offsets[1],
                              "from": "fitted" if self.offsets_fitted else "initial rest"},
             "residual_rms_ticks": {"x": self.rms[0], "phi": self.rms[1]},
@@ -272,36 +278,6 @@ def _assumed(params: RigParams, fitted: list[str], known_b: float | None
     return out
 
 
-def _check_identifiable(log: RigLog, names: Sequence[str], known_b: float | None) -> None:
-    if known_b is not None and not (math.isfinite(known_b) and known_b >= 0.0):
-        raise InputError(f"known b must be >= 0 N s/m, got {known_b!r}")
-    intervals = slice(0, len(log) - 1)                 # row k holds for [t_k, t_k+1)
-    coast = log.coast[intervals]
-    driven = ~coast & (log.duty[intervals] != 0.0)
-    if "b" in names and np.count_nonzero(coast) < MIN_SEGMENT_ROWS:
-        raise InputError(
-            f"{log.source}: column 'bridge' must have >= {MIN_SEGMENT_ROWS} 'coast' rows to "
-            f"fit b, got {np.count_nonzero(coast)}: with the bridge driving, b and R_a enter "
-            "only as b + K^2 tau_m^2/(r^2 R_a); log a coast segment or give b (--known-b)")
-    if np.count_nonzero(driven) < MIN_SEGMENT_ROWS:
-        raise InputError(
-            f"{log.source}: column 'duty' must be nonzero on >= {MIN_SEGMENT_ROWS} 'brake' "
-            f"rows to fit the motor, got {np.count_nonzero(driven)}")
-    levels = np.unique(np.abs(log.duty[intervals][driven]))
-    if "dead_band" in names and "V_max" in names and levels.size < 2:
-        raise InputError(
-            f"{log.source}: column 'duty' must take >= 2 magnitudes on driven rows to fit "
-            f"dead_band with V_max, got {levels.size} ({', '.join(f'{v:g}' for v in levels)})"
-            ": at one level the force shows only V_max (|d| - dead_band)/(1 - dead_band); "
-            "step to two amplitudes or leave dead_band out of --fit")
-    rest = noise_floor(log).rest_rows
-    if OFFSET not in names and rest < MIN_REST_ROWS:
-        raise InputError(
-            f"{log.source}: the log must start with >= {MIN_REST_ROWS} rows at rest (duty 0, "
-            f"brake) to take the counts' offsets from them, got {rest}; fit them instead "
-            f"(--fit ...,{OFFSET})")
-
-
 def _derived(params: RigParams, cov: Array, names: list[str], dof: int
              ) -> dict[str, Estimate]:
     """``b + D_emf`` and ``G`` with their errors (delta method, in the searched variables)."""
@@ -311,11 +287,15 @@ def _derived(params: RigParams, cov: Array, names: list[str], dof: int
     # d(damping)/d(log R_a) = -D_emf, d/d(log b) = b;  d(log G) = d(log V_max) - d(log R_a)
     g_damp = {"R_a": -D_emf, "b": params.cartpole.b}
     g_gain = {"R_a": -1.0, "V_max": 1.0}
-    vd = np.array([g_damp.get(k, 0.0) for k in names])
-    vg = np.array([g_gain.get(k, 0.0) for k in names])
-    with np.errstate(invalid="ignore"):
-        se_d = float(np.sqrt(vd @ cov @ vd))
-        se_g = float(np.sqrt(vg @ cov @ vg))
+
+    def se(grad: dict[str, float]) -> float:
+        """``sqrt(g^T cov g)`` over the parameters it depends on (others may be unknown)."""
+        idx = [i for i, k in enumerate(names) if grad.get(k, 0.0) != 0.0]
+        g = np.array([grad[names[i]] for i in idx])
+        with np.errstate(invalid="ignore", over="ignore"):     # inf: undetermined
+            return float(np.sqrt(g @ cov[np.ix_(idx, idx)] @ g)) if idx else 0.0
+
+    se_d, se_g = se(g_damp), se(g_gain)
     return {"damping": Estimate.linear("b+D_emf", damping, se_d, dof, "N s/m"),
             "gain": Estimate.positive("G", G, se_g, dof, "N")}
 
@@ -389,7 +369,17 @@ def fit_rig(log: RigLog, params: RigParams, *, known_b: float | None = None,
     residual RMS of the previous pass (1 in the first), so that an encoder with more
     noise counts less and the pooled variance is that of independent residuals of equal
     variance. ``R_a``, ``b``, ``V_max``, ``v_c`` are searched as logarithms, ``F_c`` and
-    ``dead_band`` as values within their fields' bounds.
+    ``dead_band`` as values, every one bounded by its field's range in
+    :mod:`pendolo.params` (:meth:`~pendolo.identify.rigmodel.Fittable.value_range`), so
+    each trial is a valid rig and a parameter that wants to leave its range ends on a
+    bound, with a warning; a trial whose simulation diverges costs a huge residual.
+
+    Refused up front: a log that cannot determine the fit set
+    (:func:`~pendolo.identify.rigcheck.check_identifiable`: a cart that never moved, too
+    few coast or driven rows, ...), starting values too stiff to simulate
+    (:func:`pendolo.physics.rig.check_simulable`) and a log whose simulation takes more
+    than :data:`~pendolo.identify.rigcheck.MAX_FIT_STEPS` RK4 steps; a later pass that
+    would need more says the fit failed, and where.
 
     Offsets: with ``offset`` in the fit set the two counts' offsets are the least-squares
     ones, eliminated as the mean residual of each encoder (variable projection: the
@@ -416,22 +406,23 @@ def fit_rig(log: RigLog, params: RigParams, *, known_b: float | None = None,
 
     names_all = (parse_fit(fit, known_b=known_b) if fit is not None else
                  tuple(n for n in DEFAULT_FIT if not (n == "b" and known_b is not None)))
-    _check_identifiable(log, names_all, known_b)
+    check_identifiable(log, names_all, known_b)
     names = [n for n in names_all if n in FITTABLE]
     fit_offset = OFFSET in names_all
     base = params if known_b is None else with_values(params, {"b": known_b})
+    check_simulable(base, T_s=longest_interval(log))
     specs = [FITTABLE[n] for n in names]
     start = {n: float(getattr(getattr(base, s.section), n)) for n, s in zip(names, specs,
                                                                             strict=True)}
     noise = noise_floor(log)
     rest_mean = noise.mean
     data = (log.x_ticks, log.phi_ticks)
-    lo = np.array([-np.inf if s.log else s.lo for s in specs])
-    hi = np.array([np.inf if s.log else s.hi for s in specs])
+    # the search stays inside each field's range: every trial is a valid rig
+    lo, hi = np.array([s.bounds(base) for s in specs]).T
     scale = np.array([s.scale for s in specs])
 
     def model(z: Array) -> RigParams:
-        return with_values(base, {n: s.decode(float(v))
+        return with_values(base, {n: s.decode(float(v), base)
                                   for n, s, v in zip(names, specs, z, strict=True)})
 
     def raw(z: Array, h: float) -> tuple[Array, Array]:
@@ -446,13 +437,14 @@ def fit_rig(log: RigLog, params: RigParams, *, known_b: float | None = None,
     z0 = np.array([s.encode(start[n]) for n, s in zip(names, specs, strict=True)])
     z0 = np.clip(z0, lo, hi)
     weights, nfev = np.ones(2), 0
-    for _ in range(max_passes):
+    for k in range(max_passes):
         h, used = step_for(model(z0), log), weights
+        check_budget(log, h, None if k == 0 else values_text(model(z0), names))
 
         def resid(z: Array, h: float = h, w: Array = weights) -> Array:
             try:
                 rx, rp = raw(z, h)
-            except FloatingPointError:
+            except (FloatingPointError, ParameterError):   # diverged, or no valid rig
                 return np.full(2 * len(log), 1e12)
             return np.concatenate([w[0] * rx, w[1] * rp])
 
@@ -475,7 +467,7 @@ def fit_rig(log: RigLog, params: RigParams, *, known_b: float | None = None,
     se = np.sqrt(np.diag(cov))
     estimates = {}
     for n, s, z, e in zip(names, specs, sol.x, se, strict=True):
-        value = s.decode(float(z))
+        value = s.decode(float(z), base)
         estimates[n] = (Estimate.positive(n, value, float(e), dof, s.unit) if s.log else
                         Estimate.linear(n, value, float(e), dof, s.unit))
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -486,7 +478,9 @@ def fit_rig(log: RigLog, params: RigParams, *, known_b: float | None = None,
     x_sim, phi_sim = xs + offsets[0], ps + offsets[1]
     rms_xp = (float(np.sqrt(np.mean((x_sim - data[0]) ** 2))),
               float(np.sqrt(np.mean((phi_sim - data[1]) ** 2))))
-    at_bound = tuple(n for n, a in zip(names, sol.active_mask, strict=True) if a != 0)
+    near = np.minimum(sol.x - lo, hi - sol.x) <= BOUND_TOL * scale
+    at_bound = tuple(n for n, a, c in zip(names, sol.active_mask, near, strict=True)
+                     if a != 0 or c)
     return RigFit(estimates=estimates, derived=_derived(fitted, cov, names, dof),
                   start=start, known_b=known_b, params=fitted, correlation=corr,
                   offsets=offsets, offsets_fitted=fit_offset, rms=rms_xp, noise=noise,

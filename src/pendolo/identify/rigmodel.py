@@ -10,18 +10,18 @@ fit's residual (docs/identification.md, "Is the model right?").
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from pendolo.identify.logs import RigLog
-from pendolo.params import RigParams
-from pendolo.physics.rig import stable_step, state_size
+from pendolo.params import MIN_ELECTRICAL_TIME_CONSTANT, RigParams
+from pendolo.physics.rig import check_simulable, rest_state, stable_step
 from pendolo.physics.sensors import ideal_ticks
 
 __all__ = ["FITTABLE", "QUANTISATION_RMS", "Fittable", "NoiseFloor", "initial_rest",
-           "noise_floor", "simulate_log", "step_for", "with_values"]
+           "longest_interval", "noise_floor", "simulate_log", "step_for", "with_values"]
 
 Array = NDArray[np.float64]
 
@@ -31,40 +31,74 @@ QUANTISATION_RMS = 1.0 / math.sqrt(12.0)
 
 @dataclass(frozen=True)
 class Fittable:
-    """A parameter the rig fit can estimate, and how it is searched."""
+    """A parameter the rig fit can estimate, and how it is searched.
 
+    The search stays inside the field's allowed range (:mod:`pendolo.params`), so every
+    trial is a valid rig (:meth:`value_range`).
+    """
+
+    name: str
+    """The field's name."""
     section: str
     """``"cartpole"`` or ``"motor"``: where it lives in :class:`~pendolo.params.RigParams`."""
     unit: str
     log: bool
     """Searched as ``log(value)`` (positive by construction), else as the value."""
-    lo: float = -math.inf
-    """Lower bound of a value searched linearly."""
-    hi: float = math.inf
-    """Upper bound of a value searched linearly."""
     scale: float = 1.0
     """Typical change of the searched variable (``x_scale`` of the optimiser)."""
     floor: float = 0.0
     """Smallest starting value of a log-searched parameter (log 0 is no start)."""
+    least: float = 0.0
+    """Smallest value searched, where the field allows down to 0 (a log never gets there)."""
+
+    def value_range(self, params: RigParams) -> tuple[float, float]:
+        """The values searched: the field's allowed range, from :attr:`least` up.
+
+        ``R_a`` also keeps ``L_a / R_a >= MIN_ELECTRICAL_TIME_CONSTANT`` when ``L_a > 0``.
+
+        Examples
+        --------
+        >>> from pendolo.params import preset
+        >>> FITTABLE["v_c"].value_range(preset()), FITTABLE["R_a"].value_range(preset())
+        ((0.0001, 1.0), (0.001, 1000.0))
+        """
+        cls = type(getattr(params, self.section))
+        meta = next(f.metadata for f in fields(cls) if f.name == self.name)
+        lo, hi = max(float(meta["lo"]), self.least), float(meta["hi"])
+        L_a = params.motor.L_a
+        if self.name == "R_a" and L_a > 0.0:
+            hi = min(hi, L_a / MIN_ELECTRICAL_TIME_CONSTANT)
+        return lo, hi
+
+    def bounds(self, params: RigParams) -> tuple[float, float]:
+        """The bounds of the searched variable: :meth:`value_range` encoded."""
+        lo, hi = self.value_range(params)
+        return (math.log(lo), math.log(hi)) if self.log else (lo, hi)
 
     def encode(self, value: float) -> float:
         """The searched variable of ``value``."""
-        return math.log(max(value, self.floor)) if self.log else min(max(value, self.lo),
-                                                                       self.hi)
+        return math.log(max(value, self.floor)) if self.log else value
 
-    def decode(self, z: float) -> float:
-        """The value of a searched variable."""
-        return math.exp(z) if self.log else z
+    def decode(self, z: float, params: RigParams | None = None) -> float:
+        """The value of a searched variable; with ``params``, kept in :meth:`value_range`.
+
+        (``exp(log(hi))`` may round above ``hi``.)
+        """
+        value = math.exp(z) if self.log else z
+        if params is None:
+            return value
+        lo, hi = self.value_range(params)
+        return min(max(value, lo), hi)
 
 
 FITTABLE: dict[str, Fittable] = {
-    "R_a": Fittable("motor", "Ohm", log=True),
-    "b": Fittable("cartpole", "N s/m", log=True, floor=0.01),
-    "V_max": Fittable("motor", "V", log=True),
+    "R_a": Fittable("R_a", "motor", "Ohm", log=True, least=1e-3),
+    "b": Fittable("b", "cartpole", "N s/m", log=True, floor=0.01, least=1e-6),
+    "V_max": Fittable("V_max", "motor", "V", log=True, least=1e-3),
     # dry friction and dead band may be 0: searched linearly, bounded like their fields
-    "F_c": Fittable("cartpole", "N", log=False, lo=0.0, hi=100.0, scale=0.1),
-    "v_c": Fittable("cartpole", "m/s", log=True, floor=1e-4),
-    "dead_band": Fittable("motor", "1", log=False, lo=0.0, hi=0.5, scale=0.05),
+    "F_c": Fittable("F_c", "cartpole", "N", log=False, scale=0.1),
+    "v_c": Fittable("v_c", "cartpole", "m/s", log=True, floor=1e-4),
+    "dead_band": Fittable("dead_band", "motor", "1", log=False, scale=0.05),
 }
 """The fittable parameters, by field name."""
 
@@ -83,6 +117,11 @@ def with_values(params: RigParams, values: dict[str, float]) -> RigParams:
         updates[FITTABLE[name].section][name] = float(value)
     return replace(params, cartpole=replace(params.cartpole, **updates["cartpole"]),
                    motor=replace(params.motor, **updates["motor"]))
+
+
+def longest_interval(log: RigLog) -> float:
+    """The log's longest sample interval [s] (0 for one row)."""
+    return float(np.max(np.diff(log.t))) if len(log) > 1 else 0.0
 
 
 def step_for(params: RigParams, log: RigLog) -> float:
@@ -186,24 +225,29 @@ def simulate_log(log: RigLog, params: RigParams, *, h: float | None = None,
 
     Raises
     ------
+    InputError
+        Without ``h``: for a rig too stiff to simulate over the log's sample intervals
+        (:func:`pendolo.physics.rig.check_simulable`).
     FloatingPointError
         When the simulated state stops being finite.
 
     Notes
     -----
     The RK4 is the simulator's (:func:`pendolo.sim.kernel.advance`, compiled on the
-    physics' own cores, :func:`pendolo.physics.rig.rig_derivative_of`), the duty of row
-    ``k`` held from ``t_k`` to ``t_k+1``.
+    physics' own cores, :func:`pendolo.physics.rig.rig_derivative_of`, with the rig's
+    packed constants of each bridge mode), the duty of row ``k`` held from ``t_k`` to
+    ``t_k+1``.
     """
     from pendolo.sim.kernel import advance, constants
 
     if h is None:
+        check_simulable(params, T_s=longest_interval(log))
         h = step_for(params, log)
     if offsets is None:
         offsets = noise_floor(log).mean
     c = {False: constants(params, bridge="brake"), True: constants(params, bridge="coast")}
     n = len(log)
-    y = np.zeros(state_size(params))                  # rest, rod hanging (theta = 0)
+    y = rest_state(params, theta=0.0)                 # rest, rod hanging, centred
     states = np.empty((n, y.size))
     states[0] = y
     dts = np.diff(log.t)
