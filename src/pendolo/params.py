@@ -49,6 +49,7 @@ __all__ = [
     "load_toml",
     "params_from_mapping",
     "preset",
+    "q_of",
     "to_toml",
 ]
 
@@ -113,6 +114,17 @@ def _validate(section: str, obj: object) -> None:
             raise ParameterError(f"{key} must be {_rule(meta)}, got {shown(value)}")
 
 
+def q_of(cos_theta: Any, M: Any, m: Any, L: Any, J: Any) -> Any:
+    """``q(theta) = (M + m) J - (m L cos(theta))^2``: the determinant of the mass matrix (ch. 6).
+
+    The one copy of ``q``: :meth:`CartPoleParams.q_at`, the equations of motion
+    (:func:`pendolo.physics.cartpole.accelerations_of`), their Jacobians and the symbolic
+    model all call it. Arithmetic only, so floats, numpy arrays, sympy expressions and
+    numba's compiled code take it alike; ``J = I + m L^2`` is the inertia about the pivot.
+    """
+    return (M + m) * J - (m * L * cos_theta) ** 2
+
+
 @dataclass(frozen=True)
 class CartPoleParams:
     """The cart and the rod (thesis ch. 6 and 11).
@@ -154,7 +166,7 @@ class CartPoleParams:
         """``q(theta) = (M + m) J - m^2 L^2 cos^2(theta)`` (ch. 6), broadcast over ``theta``."""
         import numpy as np
 
-        return (self.M + self.m) * self.J - (self.m * self.L * np.cos(theta)) ** 2
+        return q_of(np.cos(theta), self.M, self.m, self.L, self.J)
 
     @property
     def natural_frequency(self) -> float:
@@ -299,7 +311,7 @@ def preset(name: str = "thesis") -> RigParams:
 
     Examples
     --------
-    >>> preset().cartpole.J
+    >>> round(preset().cartpole.J, 9)            # I + m L^2 [kg m^2]
     0.009175
     """
     try:
@@ -462,17 +474,21 @@ def to_toml(params: RigParams, *, title: str = "pendolo parameters", base: str =
     """A complete TOML file for ``params``, with the unit and meaning of each value.
 
     ``base`` and ``source`` describe where values that are not the thesis' come from
-    (:func:`fields_of`).
+    (:func:`fields_of`). The comments start in one column, after the longest
+    ``key = value``.
     """
     lines = [f"# {title}", "# Every key is optional when loaded with --params: "
              "missing ones come from the preset.", ""]
+    fields = fields_of(params, base=base, source=source)
+    # Python's repr of an int or finite float is valid TOML
+    assignments = [f"{info.name} = {info.value!r}" for info in fields]
+    width = max(len(a) for a in assignments)
     current = None
-    for info in fields_of(params, base=base, source=source):
+    for info, assignment in zip(fields, assignments, strict=True):
         if info.section != current:
             if current is not None:
                 lines.append("")
             lines.append(f"[{info.section}]")
             current = info.section
-        value = repr(info.value)  # Python's repr of an int or finite float is valid TOML
-        lines.append(f"{f'{info.name} = {value}':<22} # [{info.unit}] {info.doc}")
+        lines.append(f"{assignment:<{width}} # [{info.unit}] {info.doc}")
     return "\n".join(lines) + "\n"

@@ -112,6 +112,16 @@ states = st.tuples(st.floats(-0.2, 0.2), st.floats(-2, 2), st.floats(-7, 7), st.
                    st.floats(-1, 1))
 
 
+@given(s=states, duty=st.floats(-0.95, 0.95), bridge=st.sampled_from(["brake", "coast"]))
+def test_linear_model_without_inductance_has_four_states(s, duty, bridge):
+    # the rig's state always has the current's entry; its linear model only when L_a > 0
+    A5, B5 = rig_jacobians(np.array(s), duty, ROTOR, bridge=bridge)
+    A4, B4 = rig_jacobians(np.array(s[:4]), duty, ROTOR, bridge=bridge)
+    assert A5.shape == (4, 4) and B5.shape == (4, 1)
+    assert np.array_equal(A5, A4) and np.array_equal(B5, B4)
+    assert rig_linearize(ROTOR).nstates == 4 and rig_linearize(INDUCTIVE).nstates == 5
+
+
 @settings(max_examples=60)
 @given(s=states, duty=st.floats(-0.95, 0.95), F_d=st.floats(-3, 3),
        params=st.sampled_from([THESIS, ROTOR, INDUCTIVE]),

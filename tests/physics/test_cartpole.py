@@ -103,3 +103,10 @@ def test_rig_params_accepted_and_bad_type_rejected():
     assert np.array_equal(dynamics([0, 1, 2, 3], 0.5, preset()), dynamics([0, 1, 2, 3], 0.5, P))
     with pytest.raises(TypeError, match="params must be CartPoleParams or RigParams"):
         dynamics([0, 0, 0, 0], 0.0, {"M": 1})
+
+
+@given(theta=st.floats(-7, 7))
+def test_q_is_the_mass_matrix_determinant(theta):
+    # q(theta) = det Mq(theta) (thesis ch. 6), the determinant taken numerically
+    assert P.q_at(theta) == pytest.approx(np.linalg.det(mass_matrix(theta, P)), rel=1e-12)
+    assert P.q == pytest.approx(np.linalg.det(mass_matrix(np.pi, P)), rel=1e-12)

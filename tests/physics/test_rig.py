@@ -9,9 +9,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from pendolo.params import preset
-from pendolo.physics.cartpole import accelerations_of, dynamics, energy, tap
+from pendolo.physics.cartpole import accelerations, accelerations_of, dynamics, energy, tap
 from pendolo.physics.motor import back_emf_damping, effective_cartpole
 from pendolo.physics.rig import (
+    STATE_NAMES,
     coulomb_step,
     drive_force,
     dry_friction,
@@ -30,18 +31,47 @@ states4 = st.tuples(st.floats(-0.2, 0.2), st.floats(-3, 3), st.floats(-7, 7), st
 duties = st.floats(-1.0, 1.0)
 
 
-def test_state_size_and_rest():
-    assert state_size(THESIS) == 4 and state_size(INDUCTIVE) == 5
+def test_one_state_layout_with_or_without_inductance():
+    # [x, x_dot, theta, theta_dot, i_a] for every rig, so that rigs stack in one array
+    assert STATE_NAMES == ("x", "x_dot", "theta", "theta_dot", "i_a")
+    assert state_size(THESIS) == state_size(INDUCTIVE) == 5
     for p in (THESIS, ROTOR, INDUCTIVE):
         s0 = rest_state(p)
-        assert s0.tolist()[:4] == [0.0, 0.0, np.pi, 0.0]
+        assert s0.tolist() == [0.0, 0.0, np.pi, 0.0, 0.0]
         assert np.allclose(rig_dynamics(s0, 0.0, p), 0.0, atol=1e-12)   # upright equilibrium
-    with pytest.raises(ValueError, match=r"shape \(\.\.\., 5\) for L_a = 0\.002 H"):
+    assert rest_state(THESIS, theta=0.0, x=0.1).tolist() == [0.1, 0.0, 0.0, 0.0, 0.0]
+    with pytest.raises(ValueError, match=r"shape \(\.\.\., 5\) \(or \(\.\.\., 4\) with "
+                       r"L_a = 0\), got \(4,\) for L_a = 0\.002 H"):
         rig_dynamics([0, 0, 0, 0], 0.0, INDUCTIVE)
+    with pytest.raises(ValueError, match=r"got \(3,\) for L_a = 0\.0 H"):
+        rig_dynamics([0, 0, 0], 0.0, THESIS)
     with pytest.raises(TypeError, match="RigParams"):
         rig_dynamics([0, 0, 0, 0], 0.0, THESIS.cartpole)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="unknown bridge"):
         rig_dynamics([0, 0, 0, 0], 0.0, THESIS, bridge="open")
+
+
+@given(s=states4, i=st.floats(-2, 2), duty=duties, bridge=st.sampled_from(["brake", "coast"]))
+def test_without_inductance_the_current_entry_is_a_placeholder(s, i, duty, bridge):
+    # L_a = 0: the fifth entry is never read and does not move; the first four are the
+    # cart-pendulum's 4-entry state's, bit for bit
+    d5 = rig_dynamics([*s, i], duty, ROTOR, bridge=bridge)
+    assert d5[4] == 0.0
+    assert np.array_equal(d5[:4], rig_dynamics(s, duty, ROTOR, bridge=bridge))
+    assert np.array_equal(rig_current([*s, i], duty, ROTOR, bridge=bridge),
+                          rig_current(s, duty, ROTOR, bridge=bridge))
+    assert np.array_equal(rig_tap([*s, i], 0.3, ROTOR), [*rig_tap(s, 0.3, ROTOR), i])
+
+
+@given(s=states4, duty=duties, F_d=st.floats(-5, 5),
+       bridge=st.sampled_from(["brake", "coast"]))
+def test_rig_is_the_cartpole_under_the_motor_force(s, duty, F_d, bridge):
+    # one motor law: the accelerations are the cart-pendulum's (rotor reflected) under
+    # drive_force + F_d, to the last bit
+    F = drive_force(s, duty, ROTOR, bridge=bridge) + F_d
+    x_dd, th_dd = accelerations(s, F, effective_cartpole(ROTOR))
+    d = rig_dynamics(s, duty, ROTOR, disturbance=F_d, bridge=bridge)
+    assert d[1] == x_dd and d[3] == th_dd
 
 
 @given(s=states4, duty=duties)
@@ -101,6 +131,9 @@ def test_vectorised_like_dynamics():
     assert out5.shape == (3, 2, 5)
     assert np.allclose(out5[1, 0], rig_dynamics(S5[1, 0], duty[0], INDUCTIVE, bridge="coast"))
     assert rig_dynamics([0.0, 0.0, np.pi, 0.0], np.zeros(7), THESIS).shape == (7, 4)
+    # rigs with and without inductance share one state array
+    both = np.stack([rest_state(THESIS), rest_state(INDUCTIVE)])
+    assert rig_dynamics(both, 0.0, THESIS).shape == rig_dynamics(both, 0.0, INDUCTIVE).shape
 
 
 def test_duty_zero_brakes_and_coast_does_not():
@@ -120,7 +153,7 @@ def test_current_state_drives_the_cart():
 
 def test_rig_tap():
     s0 = rest_state(THESIS)
-    assert np.allclose(rig_tap(s0, 1.0, THESIS), tap(s0, 1.0, THESIS.cartpole))
+    assert np.allclose(rig_tap(s0, 1.0, THESIS)[:4], tap(s0[:4], 1.0, THESIS.cartpole))
     # x_dot jumps by J / q = 1.6904 m/s per N s (the B matrix, docs/model.md)
     assert rig_tap(s0, 1.0, THESIS)[1] == pytest.approx(1.69040, rel=1e-5)
     # the rotor turns with the cart: a heavier effective cart jumps less
@@ -143,10 +176,12 @@ def test_inductance_to_zero_converges_to_algebraic_current(bridge):
     # the smallest L_a the parameters allow is 1e-5 s of L_a / R_a, 0.249 mH with 24.9 Ohm
     for L_a in (1e-3, 2.5e-4):
         p = replace(THESIS, motor=replace(THESIS.motor, L_a=L_a))
-        y5 = np.append(y0, rig_current(y0, duty, THESIS, bridge=bridge))
+        y5 = y0.copy()
+        y5[4] = rig_current(y0, duty, THESIS, bridge=bridge)
         run = integrate_rig(p, y5, 1.5, duty=duty, bridge=bridge, method="LSODA",
                             rtol=1e-10, atol=1e-12)
-        errors.append(np.max(np.abs(run.states[:, :4] - ref.states) / [1e-3, 1e-2, 1e-2, 1e-1]))
+        errors.append(np.max(np.abs(run.states[:, :4] - ref.states[:, :4])
+                             / [1e-3, 1e-2, 1e-2, 1e-1]))
     assert errors[1] < 0.3 * errors[0]                   # first order in L_a: 0.25 (4x less)
     assert errors[1] < 5e-2                              # < 50 um, 0.5 mrad, ... (0.037)
 

@@ -26,7 +26,7 @@ def test_momentum_balance_gives_the_displacement():
     # p(t) - p(0) = -b_total (x(t) - x(0)) at every instant: the cart ends P / b_total away
     run = open_loop_tap(THESIS, duration=5.0).run
     cp = effective_cartpole(THESIS)
-    x, x_d, th, th_d = run.states.T
+    x, x_d, th, th_d, _ = run.states.T
     p = (cp.M + cp.m) * x_d + cp.m * cp.L * np.cos(th) * th_d
     b_total = cp.b + back_emf_damping(THESIS.motor)
     assert p[0] == pytest.approx(1.0)                                  # the 1 N s tap
@@ -76,6 +76,17 @@ def test_five_state_rig_with_stops():
     assert np.max(np.abs(run.states[:, 0])) <= p.sensors.x_stop + 1e-9
 
 
+def test_without_inductance_the_current_entry_is_carried():
+    # L_a = 0: the run from the 5-entry state is the run from its first four, to the last
+    # bit (the solver's error control sees only them), the fifth entry carried
+    y0 = rig_tap(rest_state(THESIS), 0.5, THESIS)
+    y0[4] = 0.25
+    run5, run4 = (integrate_rig(THESIS, y, 0.3, duty=0.2) for y in (y0, y0[:4]))
+    assert run5.states.shape == (len(run5.t), 5) and run4.states.shape == (len(run4.t), 4)
+    assert np.array_equal(run5.states[:, :4], run4.states)
+    assert np.all(run5.states[:, 4] == 0.25)
+
+
 def test_grid_and_final_state():
     run = integrate_rig(THESIS, rig_tap(rest_state(THESIS), 0.1, THESIS), 0.255, sample=0.01)
     assert run.t[0] == 0.0 and run.t[-1] == 0.255 and len(run.t) == 27
@@ -94,8 +105,12 @@ def test_integrate_rig_validation(kwargs, message):
 
 
 def test_bad_initial_states():
-    with pytest.raises(InputError, match=r"state0 must have shape \(4,\)"):
+    with pytest.raises(InputError, match=r"state0 must have shape \(5,\) or \(4,\) for L_a "
+                       r"= 0\.0 H, got \(3,\)"):
         integrate_rig(THESIS, [0.0, 0.0, 0.0], 1.0)
+    inductive = replace(THESIS, motor=replace(THESIS.motor, L_a=1e-3))
+    with pytest.raises(InputError, match=r"state0 must have shape \(5,\) for L_a = 0\.001 H"):
+        integrate_rig(inductive, [0.0, 0.0, 0.0, 0.0], 1.0)
     with pytest.raises(InputError, match="state0 must be finite"):
         integrate_rig(THESIS, [np.nan, 0.0, 0.0, 0.0], 1.0)
     with pytest.raises(InputError, match="impulse must be a finite number"):

@@ -10,9 +10,10 @@ from scipy.integrate import solve_ivp
 
 from pendolo.controllers.gains import gain_preset
 from pendolo.params import MotorParams, params_from_mapping, preset
-from pendolo.physics.rig import rig_dynamics
-from pendolo.sim import simulate
-from pendolo.sim.integrate import CompiledRigStepper, RigStepper
+from pendolo.physics.layout import STATE_SIZE, pack_many
+from pendolo.physics.rig import rest_state, rig_dynamics, rig_tap
+from pendolo.sim import kernel, simulate
+from pendolo.sim.integrate import CompiledRigStepper, RigStepper, ScipyRigStepper
 from pendolo.sim.kernel import COMPILED
 
 
@@ -26,15 +27,79 @@ def test_compiled_kernel_equals_numpy_stepper(bridge, L_a, F_c):
     p = replace(preset(), motor=replace(MotorParams(), L_a=L_a, dead_band=0.05),
                 cartpole=replace(preset().cartpole, F_c=F_c, v_c=0.005))
     rng = np.random.default_rng(4)
-    n = 5 if L_a else 4
     fast = CompiledRigStepper(p, 0.005, bridge=bridge)
     slow = RigStepper(p, 0.005, bridge=bridge)
     assert fast.substeps == slow.substeps
     for _ in range(20):
-        y = rng.normal(size=n) * [0.1, 1.0, 3.0, 3.0, 0.5][:n]
+        y = rng.normal(size=STATE_SIZE) * [0.1, 1.0, 3.0, 3.0, 0.5]
         duty, force = rng.uniform(-1.2, 1.2), rng.normal()
-        assert np.allclose(fast.advance(y, duty, force), slow.advance(y, duty, force),
-                           rtol=1e-12, atol=1e-13)
+        y1 = fast.advance(y, duty, force)
+        assert np.allclose(y1, slow.advance(y, duty, force), rtol=1e-12, atol=1e-13)
+        if L_a == 0.0:
+            # the current's entry is a placeholder: carried, and the 4-entry state the same
+            assert y1[4] == y[4]
+            assert np.array_equal(fast.advance(y[:4], duty, force), y1[:4])
+
+
+def test_kernel_refuses_a_state_without_the_current_it_needs():
+    p = replace(preset(), motor=replace(MotorParams(), L_a=2e-3))
+    with pytest.raises(ValueError, match=r"5 entries \(or 4 with L_a = 0\)"):
+        CompiledRigStepper(p, 0.005).advance(np.zeros(4), 0.0)
+    with pytest.raises(ValueError, match="5 entries"):
+        CompiledRigStepper(preset(), 0.005).advance(np.zeros(3), 0.0)
+
+
+def test_scipy_peer_integrates_only_what_evolves():
+    # with L_a = 0 the placeholder stays out of DOP853's error control: the 5-entry run
+    # is the 4-entry one to the last bit
+    y = rig_tap(rest_state(preset()), 0.5, preset())
+    peer = ScipyRigStepper(preset(), 0.005)
+    y1 = peer.advance(y, 0.3)
+    assert y1.shape == (5,) and y1[4] == 0.0
+    assert np.array_equal(y1[:4], peer.advance(y[:4], 0.3))
+
+
+def test_many_rigs_step_as_one_array():
+    # rigs with and without inductance and dry friction in one (N, 5) state array and one
+    # (N, n) array of packed constants: a loop over the rows with the kernel's rk4_step is
+    # each rig's own stepper, bit for bit
+    base = preset()
+    rigs = [base, replace(base, motor=replace(base.motor, L_a=2e-3)),
+            replace(base, cartpole=replace(base.cartpole, F_c=0.1))]
+    bridges = ["brake", "coast", "brake"]
+    C = pack_many(rigs, bridge=bridges)
+    Y = np.stack([rig_tap(rest_state(p), 0.2 * (i + 1), p) for i, p in enumerate(rigs)])
+    steppers = [CompiledRigStepper(p, 0.005, bridge=b)
+                for p, b in zip(rigs, bridges, strict=True)]
+    h = np.array([one.h for one in steppers])
+    n = np.array([one.substeps for one in steppers])
+    duty = np.array([0.3, -0.2, 0.5])
+
+    def batch(Y, duty, h, n, C):
+        out = np.empty_like(Y)
+        for i in range(Y.shape[0]):
+            s = (Y[i, 0], Y[i, 1], Y[i, 2], Y[i, 3], Y[i, 4])
+            for _ in range(n[i]):
+                s = kernel.rk4_step(s, duty[i], 0.0, h[i], C[i])
+            for j in range(5):
+                out[i, j] = s[j]
+        return out
+
+    if COMPILED:
+        import numba
+
+        batch = numba.njit(batch)
+    out = batch(Y, duty, h, n, C)
+    for i, one in enumerate(steppers):
+        assert np.array_equal(out[i], one.advance(Y[i], duty[i]))
+
+
+def test_kernel_cache_hashes_every_source_it_depends_on():
+    # numba's cache only sees the kernel's own file: every module defining a core or the
+    # layout must be in the hashed sources
+    hashed = {m.__name__ for m in kernel._SOURCES}
+    assert {core.__module__ for core in kernel.CORES} <= hashed
+    assert "pendolo.physics.layout" in hashed
 
 
 def test_stiff_current_gets_small_substeps():

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from pendolo.params import CartPoleParams, RigParams
+from pendolo.params import CartPoleParams, RigParams, q_of
 from pendolo.physics.cartpole import accelerations, cartpole_of
 
 if TYPE_CHECKING:
@@ -74,7 +74,7 @@ def jacobians(state: ArrayLike, u: ArrayLike,
     sin, cos = np.sin(th), np.cos(th)
     mL = m * L
     x_dd, th_dd = accelerations(s_, F, p)
-    q = (M + m) * J - (mL * cos) ** 2
+    q = q_of(cos, M, m, L, J)                             # (M + m) J - m^2 L^2 cos^2
     # Mq^-1 = [[J, -m L cos], [-m L cos, M + m]] / q
     inv = np.empty(shape + (2, 2))
     inv[..., 0, 0], inv[..., 1, 1] = J / q, (M + m) / q

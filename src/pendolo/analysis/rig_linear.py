@@ -10,8 +10,10 @@ in ``x_dot``, ``i_a`` and the duty::
 
 and the encoders ``x_ticks = x rail_ticks / rail_length``, ``phi_ticks = phi
 ticks_per_rev / (2 pi)`` (ch. 9). States ``x, x_dot, phi, phi_dot(, i_a)`` with
-``phi = theta - pi`` (docs/model.md). The bridge's dead band is left out: the model is that of
-the bridge in its linear range, ``dV_a / d duty = V_max``.
+``phi = theta - pi`` (docs/model.md): the linear model has the current as a state only
+when it is one, ``L_a > 0`` (:func:`linear_size`), whereas the rig's state always has
+the five entries (:data:`pendolo.physics.layout.RIG_STATE`). The bridge's dead band is
+left out: the model is that of the bridge in its linear range, ``dV_a / d duty = V_max``.
 
 With the thesis preset (``R_a = 24.9 Ohm``, ``V_max = 24 V``, ``L_a = J_m = beta = 0``),
 ``L_Phi(s) = Phi_ticks / PWM`` has the poles -22.846, -5.3057, +5.4957 and the gain
@@ -28,14 +30,16 @@ from numpy.typing import ArrayLike, NDArray
 
 from pendolo.analysis.linear import jacobians, minimal, monic
 from pendolo.params import RigParams
+from pendolo.physics.layout import STATE_SIZE
 from pendolo.physics.motor import bridge_gain, effective_cartpole, motor_speed
-from pendolo.physics.rig import drive_force, state_size
+from pendolo.physics.rig import drive_force
 
 if TYPE_CHECKING:
     import control
 
 __all__ = [
     "RIG_TF_KEYS",
+    "linear_size",
     "rig_jacobians",
     "rig_linearize",
     "rig_transfer_functions",
@@ -46,6 +50,11 @@ Array = NDArray[np.float64]
 RIG_TF_KEYS = ("phi_ticks_over_pwm", "x_ticks_over_pwm")
 
 _STATES = ["x", "x_dot", "phi", "phi_dot", "i_a"]
+
+
+def linear_size(params: RigParams) -> int:
+    """States of the rig's linear model: 4 when ``L_a == 0`` (the current algebraic), else 5."""
+    return 4 if params.motor.L_a == 0.0 else 5
 
 
 def rig_jacobians(state: ArrayLike, duty: ArrayLike, params: RigParams, *,
@@ -59,8 +68,8 @@ def rig_jacobians(state: ArrayLike, duty: ArrayLike, params: RigParams, *,
 
     Parameters
     ----------
-    state : array_like, shape (..., n)
-        Rig state, ``n = state_size(params)`` (4, or 5 with the current).
+    state : array_like, shape (..., 5), or (..., 4) when ``L_a == 0``
+        Rig state (:func:`pendolo.physics.rig.rig_dynamics`).
     duty : array_like
         PWM duty, broadcastable to ``state.shape[:-1]``.
     params : RigParams
@@ -72,18 +81,19 @@ def rig_jacobians(state: ArrayLike, duty: ArrayLike, params: RigParams, *,
     -------
     A : ndarray, shape (..., n, n)
     B : ndarray, shape (..., n, 1)
-        Per unit duty.
+        Per unit duty; ``n = linear_size(params)``: 4 when ``L_a == 0``, whatever the
+        state's width, else 5.
     """
     if not isinstance(params, RigParams):
         raise TypeError(f"params must be RigParams, got {type(params).__name__}")
-    n = state_size(params)
+    n = linear_size(params)
     s_ = np.asarray(state, dtype=float)
     mo, cp = params.motor, effective_cartpole(params)
     K, R_a, L_a = mo.K, mo.R_a, mo.L_a
     G = mo.tau_m / mo.r                                          # omega / x_dot [rad/m]
     F = drive_force(s_, duty, params, bridge=bridge) + np.asarray(disturbance, dtype=float)
     shape = F.shape
-    s_ = np.broadcast_to(s_, shape + (n,))
+    s_ = np.broadcast_to(s_, shape + s_.shape[-1:])
     omega = motor_speed(s_[..., 1], mo)
     A4, B4 = jacobians(s_[..., :4], F, cp)
     dxdF = B4[..., 0]                                            # d f_cartpole / dF
@@ -128,8 +138,8 @@ def rig_linearize(params: RigParams, *, disturbance: bool = False) -> control.St
     import control
 
     lin = replace(params, motor=replace(params.motor, dead_band=0.0))
-    n = state_size(lin)
-    x0 = np.zeros(n)
+    n = linear_size(lin)
+    x0 = np.zeros(STATE_SIZE)
     x0[2] = np.pi
     A, B = rig_jacobians(x0, 0.0, lin)
     inputs = ["duty"]

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 from functools import cache
 from typing import Any
 
+from pendolo.params import q_of
+
 __all__ = ["SymbolicModel", "derive", "equal", "newton_form", "numeric_jacobians"]
 
 
@@ -80,7 +82,7 @@ def newton_form(S: dict[str, Any]) -> tuple[Any, Any]:
     M, m, L, I, g, b, eta = (S[k] for k in "M m L I g b eta".split())
     x_d, th, th_d, F = S["x_d"], S["theta"], S["theta_d"], S["F"]
     J = I + m * L**2
-    q = (M + m) * J - m**2 * L**2 * sp.cos(th) ** 2
+    q = q_of(sp.cos(th), M, m, L, J)                      # (M + m) J - m^2 L^2 cos^2
     x_dd = (J * (F - b * x_d + m * L * th_d**2 * sp.sin(th))
             + m**2 * L**2 * g * sp.sin(th) * sp.cos(th) + m * L * eta * th_d * sp.cos(th)) / q
     theta_dd = (-m * g * L * sp.sin(th) - m * L * x_dd * sp.cos(th) - eta * th_d) / J

@@ -1,6 +1,7 @@
 """Physics of the rig: the cart-pendulum, the motor and drive, the sensors."""
 
 from pendolo.physics.cartpole import accelerations, dynamics, energy, mass_matrix, tap
+from pendolo.physics.layout import RC, RS, STATE_SIZE, pack, pack_many
 from pendolo.physics.motor import (
     armature_voltage,
     bridge_voltage,
@@ -25,6 +26,9 @@ from pendolo.physics.sensors import (
 )
 
 __all__ = [
+    "RC",
+    "RS",
+    "STATE_SIZE",
     "LimitSwitch",
     "QuadratureEncoder",
     "RailSwitches",
@@ -42,6 +46,8 @@ __all__ = [
     "energy",
     "ideal_ticks",
     "mass_matrix",
+    "pack",
+    "pack_many",
     "quantize",
     "rest_state",
     "rig_current",

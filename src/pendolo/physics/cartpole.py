@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from pendolo.params import CartPoleParams, RigParams
+from pendolo.params import CartPoleParams, RigParams, q_of
 
 __all__ = [
     "accelerations",
@@ -70,7 +70,7 @@ def accelerations_of(x_d: Any, th: Any, th_d: Any, F: Any, M: float, m: float, L
     """
     sin, cos = np.sin(th), np.cos(th)
     mL = m * L
-    q = (M + m) * J - (mL * cos) ** 2                                    # q(theta)
+    q = q_of(cos, M, m, L, J)                             # (M + m) J - m^2 L^2 cos^2
     # x_dd = [J (F - b x_d + m L th_d^2 sin) + m^2 L^2 g sin cos + m L eta th_d cos] / q
     x_dd = (J * (F - b * x_d + mL * th_d**2 * sin) + mL**2 * g * sin * cos
             + mL * eta * th_d * cos) / q
@@ -126,7 +126,7 @@ def dynamics(state: ArrayLike, u: ArrayLike, params: CartPoleParams | RigParams)
     --------
     >>> import numpy as np
     >>> from pendolo import CartPoleParams, dynamics
-    >>> dynamics([0.0, 0.0, np.pi, 0.0], 0.0, CartPoleParams()).round(12).tolist()
+    >>> (dynamics([0.0, 0.0, np.pi, 0.0], 0.0, CartPoleParams()).round(12) + 0.0).tolist()
     [0.0, 0.0, 0.0, 0.0]
     """
     s_ = np.asarray(state, dtype=float)

@@ -43,6 +43,8 @@ __all__ = [
     "MotorSteadyState",
     "MotorTimeConstants",
     "armature_current",
+    "armature_current_of",
+    "armature_of",
     "armature_voltage",
     "armature_voltage_of",
     "back_emf_damping",
@@ -50,11 +52,13 @@ __all__ = [
     "bridge_voltage",
     "bridge_voltage_of",
     "cart_force",
+    "cart_force_of",
     "check_bridge",
     "effective_cartpole",
     "force_per_volt",
     "motor_dynamics",
     "motor_speed",
+    "motor_speed_of",
     "reflected_damping",
     "reflected_mass",
     "speed_over_voltage",
@@ -74,16 +78,30 @@ def check_bridge(bridge: str) -> None:
 
 
 # --- gearbox and pulley (thesis ch. 9) ------------------------------------------------
+#
+# The ``*_of`` functions of this module are the one copy of each law, on plain numbers
+# or arrays (arithmetic and ufuncs only, so numba compiles them unchanged); the functions
+# that take MotorParams unpack it and call them.
+
+def motor_speed_of(x_dot: Any, tau_m: Any, r: Any) -> Any:
+    """:func:`motor_speed` on plain numbers or arrays: ``omega = x_dot tau_m / r``."""
+    return x_dot * tau_m / r
+
+
+def cart_force_of(torque: Any, tau_m: Any, r: Any) -> Any:
+    """:func:`cart_force` on plain numbers or arrays: ``F = C_m tau_m / r``."""
+    return torque * tau_m / r
+
 
 def motor_speed(x_dot: ArrayLike, motor: MotorParams) -> Array:
     """Rotor speed ``omega = x_dot tau_m / r`` [rad/s] of a cart speed [m/s]."""
-    result: Array = np.asarray(x_dot, dtype=float) * (motor.tau_m / motor.r)
+    result: Array = motor_speed_of(np.asarray(x_dot, dtype=float), motor.tau_m, motor.r)
     return result
 
 
 def cart_force(torque: ArrayLike, motor: MotorParams) -> Array:
     """Force on the cart ``F = C_m tau_m / r`` [N] of a motor torque [N m]."""
-    result: Array = np.asarray(torque, dtype=float) * (motor.tau_m / motor.r)
+    result: Array = cart_force_of(np.asarray(torque, dtype=float), motor.tau_m, motor.r)
     return result
 
 
@@ -232,10 +250,32 @@ def armature_voltage(duty: ArrayLike, omega: ArrayLike, motor: MotorParams, *,
                                                        np.shape(omega))).copy()
 
 
+def armature_current_of(V_a: Any, omega: Any, K: Any, R_a: Any) -> Any:
+    """:func:`armature_current` on plain numbers or arrays: ``(V_a - K omega) / R_a``."""
+    return (V_a - K * omega) / R_a
+
+
+def armature_of(V_a: Any, omega: Any, i_a: Any, K: Any, R_a: Any, L_a: Any
+                ) -> tuple[Any, Any]:
+    """The armature's law on plain numbers or arrays: ``(i_a, di_a/dt)`` (thesis ch. 8).
+
+    ``V_a = R_a i_a + L_a di_a/dt + K omega``. With ``L_a == 0`` the current is
+    algebraic, ``i_a = (V_a - K omega) / R_a``: the ``i_a`` given is ignored and
+    ``di_a/dt`` is 0 (of the current's shape). Else ``i_a`` is returned as given with
+    ``di_a/dt = (V_a - R_a i_a - K omega) / L_a``. The one copy of the law: the motor
+    alone (:func:`motor_dynamics`) and the rig (:func:`pendolo.physics.rig.rig_derivative_of`)
+    call it.
+    """
+    if L_a == 0.0:
+        i_alg = armature_current_of(V_a, omega, K, R_a)
+        return i_alg, 0.0 * i_alg
+    return i_a, (V_a - R_a * i_a - K * omega) / L_a
+
+
 def armature_current(V_a: ArrayLike, omega: ArrayLike, motor: MotorParams) -> Array:
     """Algebraic armature current ``i_a = (V_a - K omega) / R_a`` [A] (``L_a = 0``)."""
-    result: Array = (np.asarray(V_a, dtype=float)
-                     - motor.K * np.asarray(omega, dtype=float)) / motor.R_a
+    result: Array = armature_current_of(np.asarray(V_a, dtype=float),
+                                        np.asarray(omega, dtype=float), motor.K, motor.R_a)
     return result
 
 
@@ -269,16 +309,16 @@ def motor_dynamics(state: ArrayLike, V_a: ArrayLike, motor: MotorParams, *,
     if s_.shape[-1:] != (n,):
         raise ValueError(f"state must have shape (..., {n}) for L_a = {motor.L_a!r} H, "
                          f"got {s_.shape}")
-    K, R_a, L_a, J_m, beta = motor.K, motor.R_a, motor.L_a, motor.J_m, motor.beta
-    V = np.asarray(V_a, dtype=float)
+    K, beta = motor.K, motor.beta
     omega = s_[..., 0]
-    i_a = armature_current(V, omega, motor) if n == 1 else s_[..., 1]
+    # V_a = R_a i_a + L_a di_a/dt + K omega                                      (ch. 8)
+    i_state = s_[..., 1] if n == 2 else 0.0                 # ignored with L_a = 0
+    i_a, i_d = armature_of(np.asarray(V_a, dtype=float), omega, i_state, K, motor.R_a,
+                           motor.L_a)
     # J_m omega_dot = K i_a - beta omega - C_r                                   (ch. 8)
-    w_d = (K * i_a - beta * omega - np.asarray(load_torque, dtype=float)) / J_m
+    w_d = (K * i_a - beta * omega - np.asarray(load_torque, dtype=float)) / motor.J_m
     if n == 1:
         return w_d[..., None]
-    # L_a di_a/dt = V_a - R_a i_a - K omega                                      (ch. 8)
-    i_d = (V - R_a * i_a - K * omega) / L_a
     return np.stack(np.broadcast_arrays(w_d, i_d), axis=-1)
 
 

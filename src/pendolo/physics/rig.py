@@ -4,9 +4,14 @@ Conventions, stated once for the composed plant:
 
 - input: the PWM duty in [-1, 1] (thesis ch. 9-10), plus an optional disturbance force
   [N] at the cart (the thesis' "impulse at the force input", ch. 12);
-- state ``[x, x_dot, theta, theta_dot]`` (as :mod:`pendolo.physics.cartpole`) when
-  ``L_a == 0``, the armature current being algebraic; ``[x, x_dot, theta, theta_dot,
-  i_a]`` [.., A] when ``L_a > 0``;
+- state ``[x, x_dot, theta, theta_dot, i_a]`` [m, m/s, rad, rad/s, A], with or without
+  the armature inductance (:data:`pendolo.physics.layout.RIG_STATE`): with ``L_a == 0``
+  the current is algebraic and the fifth entry a placeholder carried along unchanged (0
+  from :func:`rest_state`; the current is :func:`rig_current`). With ``L_a == 0`` the
+  functions here also take the cart-pendulum's 4-entry state, and return what they take;
+- constants: the equations read the rig's packed constants by name
+  (:func:`pendolo.physics.layout.pack`, ``c[RC.M]``), the one parameter layout of the
+  numpy code, the compiled simulator and the identification;
 - outputs: encoder ticks and limit-switch states, read by
   :class:`pendolo.physics.sensors.RigSensors`; the end stops act between integration
   steps (:func:`pendolo.physics.sensors.apply_end_stops`).
@@ -35,6 +40,7 @@ function (docs/model.md).
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -43,27 +49,34 @@ from numpy.typing import ArrayLike, NDArray
 
 from pendolo.params import RigParams
 from pendolo.physics.cartpole import accelerations_of, tap
+from pendolo.physics.layout import RC, RIG_STATE, RS, STATE_SIZE, pack
 from pendolo.physics.motor import (
     armature_current,
+    armature_of,
     armature_voltage,
     armature_voltage_of,
     back_emf_damping,
     cart_force,
-    check_bridge,
+    cart_force_of,
     effective_cartpole,
     motor_speed,
+    motor_speed_of,
 )
 
 __all__ = [
     "H_MAX",
+    "MAX_ADAPTIVE_STEPS",
+    "MAX_SUBSTEPS",
     "STATE_NAMES",
+    "STATE_SIZE",
     "STIFF_STEP",
+    "check_simulable",
     "coulomb_step",
+    "decay_rates",
     "drive_force",
     "dry_friction",
     "fastest_rate",
     "rest_state",
-    "rig_constants",
     "rig_current",
     "rig_derivative_of",
     "rig_dynamics",
@@ -74,7 +87,8 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
-STATE_NAMES = ("x", "x_dot", "theta", "theta_dot", "i_a")
+STATE_NAMES = tuple(e.name for e in RIG_STATE)
+"""``("x", "x_dot", "theta", "theta_dot", "i_a")``: the rig's state, always 5 long."""
 
 
 def _rig(params: RigParams) -> RigParams:
@@ -84,35 +98,42 @@ def _rig(params: RigParams) -> RigParams:
 
 
 def state_size(params: RigParams) -> int:
-    """4 when ``L_a == 0`` (current algebraic), 5 when the current is a state."""
-    return 4 if _rig(params).motor.L_a == 0.0 else 5
+    """:data:`STATE_SIZE`, 5, for every rig: the state's layout does not depend on ``L_a``.
+
+    (The linear model's size does: :func:`pendolo.analysis.rig_linear.rig_linearize`
+    has 4 states when ``L_a == 0``.)
+    """
+    _rig(params)
+    return STATE_SIZE
 
 
 def _state(state: ArrayLike, params: RigParams) -> Array:
+    """``state`` as floats, shape (..., 5), or (..., 4) when ``L_a == 0``."""
     s_ = np.asarray(state, dtype=float)
-    n = state_size(params)
-    if s_.shape[-1:] != (n,):
-        raise ValueError(f"rig state must have shape (..., {n}) for L_a = "
-                         f"{params.motor.L_a!r} H, got {s_.shape}")
-    return s_
+    width = s_.shape[-1:]
+    if width == (STATE_SIZE,) or (width == (4,) and params.motor.L_a == 0.0):
+        return s_
+    raise ValueError(f"rig state must have shape (..., {STATE_SIZE}) (or (..., 4) with "
+                     f"L_a = 0), got {s_.shape} for L_a = {params.motor.L_a!r} H")
 
 
 def rest_state(params: RigParams, theta: float = np.pi, x: float = 0.0) -> Array:
-    """The rig at rest: ``[x, 0, theta, 0]`` (and ``i_a = 0``); default upright, centred."""
-    out = np.zeros(state_size(params))
-    out[0], out[2] = x, theta
+    """The rig at rest: ``[x, 0, theta, 0, 0]``; default upright, centred."""
+    _rig(params)
+    out = np.zeros(STATE_SIZE)
+    out[RS.x], out[RS.theta] = x, theta
     return out
 
 
 def rig_current(state: ArrayLike, duty: ArrayLike, params: RigParams, *,
                 bridge: str = "brake") -> Array:
-    """Armature current [A]: algebraic when ``L_a == 0``, else the state's fifth entry."""
-    s_ = _state(state, params)
+    """Armature current [A]: algebraic when ``L_a == 0``, else the state's ``i_a``."""
+    s_ = _state(state, _rig(params))
     mo = params.motor
-    if s_.shape[-1] == 5:
-        return np.broadcast_to(s_[..., 4], np.broadcast_shapes(s_.shape[:-1],
-                                                               np.shape(duty))).copy()
-    omega = motor_speed(s_[..., 1], mo)
+    if mo.L_a > 0.0:
+        return np.broadcast_to(s_[..., RS.i_a], np.broadcast_shapes(s_.shape[:-1],
+                                                                    np.shape(duty))).copy()
+    omega = motor_speed(s_[..., RS.x_dot], mo)
     return armature_current(armature_voltage(duty, omega, mo, bridge=bridge), omega, mo)
 
 
@@ -128,40 +149,40 @@ def drive_force(state: ArrayLike, duty: ArrayLike, params: RigParams, *,
 
 
 def rig_derivative_of(x_d: Any, th: Any, th_d: Any, i_a: Any, duty: Any, F_ext: Any,
-                      M: float, m: float, L: float, J: float, g: float, b: float, eta: float,
-                      F_c: float, v_c: float, K: float, R_a: float, L_a: float, tau_m: float,
-                      r: float, V_max: float, dead_band: float, coast: bool
-                      ) -> tuple[Any, Any, Any]:
+                      c: Any) -> tuple[Any, Any, Any]:
     """The rig's equations on plain numbers or arrays: ``(x_dd, theta_dd, di_a/dt)``.
 
-    The one copy of the composed plant (module docstring), built on
-    :func:`~pendolo.physics.cartpole.accelerations_of` and
-    :func:`~pendolo.physics.motor.armature_voltage_of`; ``M`` and ``b`` are the effective
-    ones (rotor reflected). With ``L_a == 0`` the current is algebraic, ``i_a`` is ignored
-    and ``di_a/dt`` is 0. Arithmetic and ufuncs only, so a JIT compiler takes it as is.
-    With ``F_c == 0`` the dry friction subtracts an exact 0.0: the trajectories are those
-    of the viscous-only model to the last bit.
+    The one copy of the composed plant (module docstring), built on the motor's laws
+    (:func:`~pendolo.physics.motor.motor_speed_of`,
+    :func:`~pendolo.physics.motor.armature_voltage_of`,
+    :func:`~pendolo.physics.motor.armature_of`,
+    :func:`~pendolo.physics.motor.cart_force_of`) and the cart-pendulum's
+    (:func:`~pendolo.physics.cartpole.accelerations_of`). ``c`` is the rig's row of packed
+    constants (:func:`~pendolo.physics.layout.pack`), read by name: ``M`` and ``b`` are
+    the effective ones (rotor reflected). With ``L_a == 0`` the current is algebraic,
+    ``i_a`` is ignored and ``di_a/dt`` is 0. Arithmetic and ufuncs only, so a JIT compiler
+    takes it as is (numba compiles ``c[RC.M]`` to a load at a constant offset). With
+    ``F_c == 0`` the dry friction subtracts an exact 0.0: the trajectories are those of
+    the viscous-only model to the last bit.
     """
-    omega = x_d * tau_m / r                                     # omega = x_d tau_m / r
-    V_a = armature_voltage_of(duty, omega, K, V_max, dead_band, coast)   # H-bridge (ch. 9)
-    if L_a == 0.0:
-        i_a = (V_a - K * omega) / R_a                           # (V_a - K omega) / R_a
-        di_a = 0.0 * i_a
-    else:
-        di_a = (V_a - R_a * i_a - K * omega) / L_a              # L_a di/dt = V - R i - K w
+    K, tau_m, r = c[RC.K], c[RC.tau_m], c[RC.r]
+    omega = motor_speed_of(x_d, tau_m, r)                                  # x_d tau_m / r
+    V_a = armature_voltage_of(duty, omega, K, c[RC.V_max], c[RC.dead_band],
+                              c[RC.coast] != 0.0)                          # H-bridge (ch. 9)
+    i_a, di_a = armature_of(V_a, omega, i_a, K, c[RC.R_a], c[RC.L_a])     # armature (ch. 8)
     # F = C_m tau_m / r + F_ext - F_c tanh(x_d / v_c): drive, push, dry friction
-    F = K * i_a * tau_m / r + F_ext - F_c * np.tanh(x_d / v_c)
-    x_dd, th_dd = accelerations_of(x_d, th, th_d, F, M, m, L, J, g, b, eta)
+    F = cart_force_of(K * i_a, tau_m, r) + F_ext - c[RC.F_c] * np.tanh(x_d / c[RC.v_c])
+    x_dd, th_dd = accelerations_of(x_d, th, th_d, F, c[RC.M], c[RC.m], c[RC.L], c[RC.J],
+                                   c[RC.g], c[RC.b], c[RC.eta])
     return x_dd, th_dd, di_a
 
 
-def rig_constants(params: RigParams, *, bridge: str = "brake") -> tuple[Any, ...]:
-    """The constant arguments of :func:`rig_derivative_of`, from ``M`` to ``coast``."""
-    p = _rig(params)
-    check_bridge(bridge)
-    cp, mo = effective_cartpole(p), p.motor
-    return (cp.M, cp.m, cp.L, cp.J, cp.g, cp.b, cp.eta, cp.F_c, cp.v_c, mo.K, mo.R_a,
-            mo.L_a, mo.tau_m, mo.r, mo.V_max, mo.dead_band, bridge == "coast")
+@functools.lru_cache(maxsize=64)
+def _packed(params: RigParams, bridge: str) -> Array:
+    """:func:`~pendolo.physics.layout.pack`, cached and read-only (for :func:`rig_dynamics`)."""
+    c = pack(params, bridge=bridge)
+    c.setflags(write=False)
+    return c
 
 
 def dry_friction(x_dot: ArrayLike, params: RigParams) -> Array:
@@ -209,7 +230,7 @@ def coulomb_step(params: RigParams, *, duty_max: float = 1.0) -> float:
     F_stall = mo.K * mo.tau_m * mo.V_max / (mo.r * mo.R_a)
     a_max = (F_stall * duty_max + cp.F_c) * inv_mass
     rate = cp.F_c / cp.v_c * inv_mass
-    return min(cp.v_c / a_max, 0.3 / rate)
+    return float(min(cp.v_c / a_max, 0.3 / rate))
 
 
 H_MAX = 1e-3
@@ -219,27 +240,34 @@ STIFF_STEP = 0.3
 """RK4 step times the fastest decay rate: RK4's error there is 3e-6 of exp(-0.3)."""
 
 
-def fastest_rate(params: RigParams) -> float:
-    """Fastest decay rate [1/s] of the rig, viscous terms only.
+def decay_rates(params: RigParams) -> dict[str, float]:
+    """The rig's fast viscous decay rates [1/s], by what causes them.
 
-    The cart's ``(b_eff + D_emf) J / q``, with ``D_emf = K^2 tau_m^2 / (r^2 R_a)`` the
-    back-EMF damping of the shorted motor and ``J / q`` the cart's largest inverse mass,
-    and, with ``L_a > 0``, the armature's ``R_a / L_a``. 22.6 1/s for the thesis' rig.
+    ``cart``: the cart's ``(b_eff + D_emf) J / q``, with ``D_emf = K^2 tau_m^2 / (r^2 R_a)``
+    the back-EMF damping of the shorted motor and ``J / q`` the cart's largest inverse mass;
+    ``rod``: the pivot friction's ``eta (M + m) / q``; ``armature``: ``R_a / L_a`` when
+    ``L_a > 0``. The thesis' rig: cart 22.6 1/s, rod 0.
     """
     cp, mo = effective_cartpole(_rig(params)), params.motor
-    rate = (cp.b + back_emf_damping(mo)) * cp.J / cp.q
+    rates = {"cart": (cp.b + back_emf_damping(mo)) * cp.J / cp.q,
+             "rod": cp.eta * (cp.M + cp.m) / cp.q}
     if mo.L_a > 0.0:
-        rate = max(rate, mo.R_a / mo.L_a)
-    return float(rate)
+        rates["armature"] = mo.R_a / mo.L_a
+    return {k: float(v) for k, v in rates.items()}
+
+
+def fastest_rate(params: RigParams) -> float:
+    """The largest of :func:`decay_rates` [1/s]; 22.6 1/s for the thesis' rig."""
+    return max(decay_rates(params).values())
 
 
 def stable_step(params: RigParams, *, duty_max: float = 1.0, h_max: float = H_MAX) -> float:
     """The fixed RK4 step [s] the rig needs: ``min(h_max, STIFF_STEP / rate, coulomb)``.
 
-    ``rate`` is :func:`fastest_rate` (a stiff drive, a large gear ratio or a small
-    ``R_a``, shortens the step; the thesis' rig keeps ``h_max``) and ``coulomb``
-    :func:`coulomb_step` at ``duty_max``. The simulator and the identification both
-    take their step from here.
+    ``rate`` is :func:`fastest_rate` (a stiff drive, a large gear ratio, a small ``R_a``
+    or a strong pivot friction on a light rod shortens the step; the thesis' rig keeps
+    ``h_max``) and ``coulomb`` :func:`coulomb_step` at ``duty_max``. The simulator and the
+    identification both take their step from here.
 
     Examples
     --------
@@ -251,15 +279,78 @@ def stable_step(params: RigParams, *, duty_max: float = 1.0, h_max: float = H_MA
                coulomb_step(params, duty_max=duty_max))
 
 
+MAX_SUBSTEPS = 1000
+"""Most fixed RK4 sub-steps per sample: a rig that needs more is refused (about 1 ms of
+compute per sample, an hour for an hour of rig time)."""
+
+MAX_ADAPTIVE_STEPS = 1_000_000
+"""Most steps an adaptive integrator (the open-loop experiments) may need for a run."""
+
+
+def _stiffest(params: RigParams) -> str:
+    """What sets the step, in words, for the messages."""
+    rates = decay_rates(params)
+    name = max(rates, key=lambda k: rates[k])
+    h_visc = STIFF_STEP / rates[name]
+    if coulomb_step(params) < h_visc:
+        return ("the dry friction (cartpole.F_c over cartpole.v_c: its tanh needs steps of "
+                f"{coulomb_step(params):.2g} s)")
+    where = {"cart": "the cart's damping by the motor's back-EMF and b (motor.K, tau_m, r, "
+                     "R_a; cartpole.b, M)",
+             "rod": "the pivot friction on the rod (cartpole.eta against I, m, L)",
+             "armature": "the armature's electrical time constant (motor.L_a / R_a)"}[name]
+    return f"{where}: a decay rate of {rates[name]:.3g} 1/s"
+
+
+def check_simulable(params: RigParams, *, T_s: float | None = None,
+                    duration: float | None = None) -> None:
+    """Refuse, before any work, a rig too stiff for pendolo's integrators.
+
+    With ``T_s`` (the fixed-step RK4 of the sampled-data simulator): at most
+    :data:`MAX_SUBSTEPS` steps of :func:`stable_step` per sample. With ``duration`` (an
+    adaptive integrator over a run, as in the open-loop experiments): at most
+    :data:`MAX_ADAPTIVE_STEPS` steps of the stability limit ``STIFF_STEP / rate``.
+
+    Raises
+    ------
+    InputError
+        One line: the step needed, the limit, and which parameters make the rig stiff.
+
+    Examples
+    --------
+    >>> from pendolo.params import preset
+    >>> check_simulable(preset(), T_s=0.005, duration=60.0)     # the thesis' rig is fine
+    """
+    from pendolo.errors import InputError
+
+    p = _rig(params)
+    if T_s is not None:
+        h = stable_step(p)
+        n = math.ceil(T_s / h - 1e-9)
+        if n > MAX_SUBSTEPS:
+            raise InputError(
+                f"the rig is too stiff for the fixed-step simulator: it needs RK4 steps of "
+                f"{h:.2g} s, {n} per sample of {T_s:g} s (at most {MAX_SUBSTEPS}); what sets "
+                f"the step: {_stiffest(p)}")
+    if duration is not None:
+        h = min(STIFF_STEP / fastest_rate(p), coulomb_step(p))
+        n = math.ceil(duration / h)
+        if n > MAX_ADAPTIVE_STEPS:
+            raise InputError(
+                f"the rig is too stiff to integrate over {duration:g} s: it needs steps of "
+                f"{h:.2g} s, about {n:.3g} (at most {MAX_ADAPTIVE_STEPS}); what sets the "
+                f"step: {_stiffest(p)}")
+
+
 def rig_dynamics(state: ArrayLike, duty: ArrayLike, params: RigParams, *,
                  disturbance: ArrayLike = 0.0, bridge: str = "brake") -> Array:
     """State derivative of the whole rig for a PWM duty (thesis ch. 10).
 
     Parameters
     ----------
-    state : array_like, shape (..., 4) or (..., 5)
-        ``[x, x_dot, theta, theta_dot]`` [m, m/s, rad, rad/s], plus ``i_a`` [A] when
-        ``params.motor.L_a > 0``.
+    state : array_like, shape (..., 5), or (..., 4) when ``L_a == 0``
+        ``[x, x_dot, theta, theta_dot, i_a]`` [m, m/s, rad, rad/s, A]; with ``L_a == 0``
+        ``i_a`` is not read (the current is algebraic) and may be left out.
     duty : array_like
         PWM duty in [-1, 1] (saturated beyond), broadcastable to ``state.shape[:-1]``.
     params : RigParams
@@ -272,7 +363,8 @@ def rig_dynamics(state: ArrayLike, duty: ArrayLike, params: RigParams, *,
     Returns
     -------
     ndarray, shape ``broadcast(state.shape[:-1], duty.shape) + (n,)``
-        ``[x_dot, x_dd, theta_dot, theta_dd(, di_a/dt)]``.
+        ``[x_dot, x_dd, theta_dot, theta_dd, di_a/dt]``, ``n`` as the state's; ``di_a/dt``
+        is 0 when ``L_a == 0``.
 
     Examples
     --------
@@ -283,11 +375,13 @@ def rig_dynamics(state: ArrayLike, duty: ArrayLike, params: RigParams, *,
     """
     p = _rig(params)
     s_ = _state(state, p)
-    i_a = s_[..., 4] if s_.shape[-1] == 5 else 0.0
+    full = s_.shape[-1] == STATE_SIZE
+    x_d, th_d = s_[..., RS.x_dot], s_[..., RS.theta_dot]
     x_dd, th_dd, di_a = rig_derivative_of(
-        s_[..., 1], s_[..., 2], s_[..., 3], i_a, np.asarray(duty, dtype=float),
-        np.asarray(disturbance, dtype=float), *rig_constants(p, bridge=bridge))
-    parts = [s_[..., 1], x_dd, s_[..., 3], th_dd] + ([di_a] if s_.shape[-1] == 5 else [])
+        x_d, s_[..., RS.theta], th_d, s_[..., RS.i_a] if full else 0.0,
+        np.asarray(duty, dtype=float), np.asarray(disturbance, dtype=float),
+        _packed(p, bridge))
+    parts = [x_d, x_dd, th_d, th_dd] + ([di_a] if full else [])
     return np.stack(np.broadcast_arrays(*parts), axis=-1)
 
 
@@ -295,7 +389,7 @@ def rig_tap(state: ArrayLike, impulse: ArrayLike, params: RigParams) -> Array:
     """The rig's state just after an impulse [N s] on the cart (thesis ch. 12).
 
     :func:`pendolo.physics.cartpole.tap` with the rotor reflected onto the cart (it
-    turns with it); the armature current, if a state, does not jump.
+    turns with it); the armature current does not jump. Returns the state's width.
     """
     p = _rig(params)
     s_ = _state(state, p)

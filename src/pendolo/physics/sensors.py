@@ -425,8 +425,9 @@ def end_stop(state: ArrayLike, params: CartPoleParams | RigParams, *, x_min: flo
 
     Parameters
     ----------
-    state : array_like, shape (..., 4) or (..., 5)
-        Rig state; a fifth entry (the armature current) passes through.
+    state : array_like, shape (..., 5), or the cart-pendulum's (..., 4)
+        Rig state (:data:`pendolo.physics.layout.RIG_STATE`); the fifth entry, the
+        armature current, passes through.
     params : CartPoleParams or RigParams
         For RigParams the rotor, which stops with the cart, is included
         (:func:`~pendolo.physics.motor.effective_cartpole`).

@@ -14,9 +14,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from pendolo.errors import InputError
 from pendolo.params import RigParams
-from pendolo.physics.rig import fastest_rate, rig_dynamics, stable_step
+from pendolo.physics.rig import MAX_SUBSTEPS, check_simulable, rig_dynamics, stable_step
 
 __all__ = ["INTEGRATORS", "MAX_SUBSTEPS", "CompiledRigStepper", "RigStepper", "ScipyRigStepper",
            "rk4", "stepper"]
@@ -33,11 +32,6 @@ def rk4(f: Callable[[Array], Array], y: Array, h: float, n: int) -> Array:
         k4 = f(y + h * k3)
         y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     return y
-
-
-MAX_SUBSTEPS = 1000
-"""Most RK4 sub-steps per sample: a rig that needs more is refused (about 1 ms of compute
-per sample, an hour for an hour of rig time)."""
 
 
 class RigStepper:
@@ -63,20 +57,22 @@ class RigStepper:
         self.params = params
         self.T_s = float(T_s)
         self.bridge = bridge
+        check_simulable(params, T_s=self.T_s)
         h_max = stable_step(params, h_max=h_max)
         self.substeps = max(1, math.ceil(self.T_s / h_max - 1e-9))
-        if self.substeps > MAX_SUBSTEPS:
-            raise InputError(
-                f"the rig is too stiff for the fixed-step simulator: its fastest decay rate "
-                f"{fastest_rate(params):.3g} 1/s needs RK4 steps of {h_max:.2g} s, "
-                f"{self.substeps} per sample of {self.T_s:g} s (at most {MAX_SUBSTEPS}); "
-                f"check motor.K, motor.R_a, motor.L_a, motor.tau_m, motor.r and cartpole.F_c")
         self.h = self.T_s / self.substeps
+
+    def fast(self, state: Array, duty: float, disturbance: float) -> Array:
+        """:meth:`advance` with floats already given: a simulator's per-sample path (the
+        compiled stepper binds its kernel and constants to it once)."""
+        return self.advance(state, duty, disturbance)
 
     def advance(self, state: Array, duty: float, disturbance: float = 0.0) -> Array:
         """The state one sample period later [SI], from ``state`` with ``duty`` held.
 
-        Raises FloatingPointError when the state becomes non-finite.
+        ``state`` is the rig's ``[x, x_dot, theta, theta_dot, i_a]`` (with ``L_a == 0``
+        also the first four alone; the result has the state's width). Raises
+        FloatingPointError when the state becomes non-finite.
         """
         p, bridge = self.params, self.bridge
 
@@ -99,6 +95,13 @@ class CompiledRigStepper(RigStepper):
         super().__init__(params, T_s, bridge=bridge, h_max=h_max)
         self._c = constants(params, bridge=bridge)
         self._kernel = advance
+        h, n, c = self.h, self.substeps, self._c
+
+        def fast(state: Array, duty: float, disturbance: float) -> Array:
+            out: Array = advance(state, duty, disturbance, h, n, c)
+            return out
+
+        self.fast = fast                                  # type: ignore[method-assign]
 
     def advance(self, state: Array, duty: float, disturbance: float = 0.0) -> Array:
         result: Array = self._kernel(state, float(duty), float(disturbance), self.h,
@@ -122,11 +125,15 @@ class ScipyRigStepper(RigStepper):
         from scipy.integrate import solve_ivp
 
         p, bridge = self.params, self.bridge
+        y0 = np.asarray(state, dtype=float)
+        # with L_a = 0 only the mechanical four evolve: the error control sees just them
+        n = y0.size if p.motor.L_a > 0.0 else 4
         sol = solve_ivp(lambda t, y: rig_dynamics(y, duty, p, disturbance=disturbance,
                                                   bridge=bridge),
-                        (0.0, self.T_s), np.asarray(state, dtype=float), method=self.method,
+                        (0.0, self.T_s), y0[:n], method=self.method,
                         rtol=self.rtol, atol=self.atol)
-        y: Array = sol.y[:, -1]
+        y: Array = y0.copy()
+        y[:n] = sol.y[:, -1]
         if not sol.success or not np.all(np.isfinite(y)):
             raise FloatingPointError("non-finite rig state")
         return y

@@ -1,12 +1,15 @@
 """The simulator's compiled inner loop: RK4 over one sample period, with numba.
 
 The physics is not retyped here. The scalar-or-array cores of the physics modules
-(:func:`~pendolo.physics.cartpole.accelerations_of`,
-:func:`~pendolo.physics.motor.bridge_voltage_of`,
-:func:`~pendolo.physics.motor.armature_voltage_of`,
-:func:`~pendolo.physics.rig.rig_derivative_of`) are registered with numba as
-"jitable", so the compiled RK4 below calls exactly the functions the numpy code calls.
-Without numba the same RK4 runs as plain Python on the same cores.
+(:data:`CORES`: :func:`~pendolo.physics.rig.rig_derivative_of` and the motor's,
+the cart-pendulum's and ``q``'s laws it calls) are registered with numba as "jitable",
+so the compiled RK4 below calls exactly the functions the numpy code calls. Without
+numba the same RK4 runs as plain Python on the same cores.
+
+The rig's constants cross into compiled code as one float64 row, packed by name
+(:mod:`pendolo.physics.layout`: ``c[RC.M]``), and its state is the fixed 5-entry one
+(a 4-entry state is taken when ``L_a == 0``): the layouts a kernel over many rigs
+indexes the same way, one row per rig.
 """
 
 from __future__ import annotations
@@ -18,69 +21,110 @@ from typing import Any
 
 import numpy as np
 
-from pendolo.physics.cartpole import accelerations_of
-from pendolo.physics.motor import armature_voltage_of, bridge_voltage_of
-from pendolo.physics.rig import rig_constants, rig_derivative_of
+from pendolo import params as _params
+from pendolo.physics import cartpole as _cartpole
+from pendolo.physics import layout as _layout
+from pendolo.physics import motor as _motor
+from pendolo.physics import rig as _rig
+from pendolo.physics.layout import RC, RS, STATE_SIZE, pack
+from pendolo.physics.rig import rig_derivative_of
 
-__all__ = ["COMPILED", "advance", "constants"]
+__all__ = ["COMPILED", "CORES", "advance", "constants", "rk4_step"]
 
 
 def constants(params: Any, *, bridge: str = "brake") -> Any:
-    """:func:`~pendolo.physics.rig.rig_constants` as the float array :func:`advance` takes."""
-    return np.array(rig_constants(params, bridge=bridge), dtype=float)
+    """The rig's packed constants, the row :func:`advance` takes
+    (:func:`pendolo.physics.layout.pack`)."""
+    return pack(params, bridge=bridge)
+
+
+def _derivative(s: Any, duty: float, F_ext: float, c: Any) -> Any:
+    """The rig's state derivative at the state ``s``, a tuple of 5 floats."""
+    _, x_d, th, th_d, i_a = s
+    x_dd, th_dd, di_a = rig_derivative_of(x_d, th, th_d, i_a, duty, F_ext, c)
+    return (x_d, x_dd, th_d, th_dd, di_a)
+
+
+def _along(s: Any, a: float, k: Any) -> Any:
+    """``s + a k`` on tuples of 5 floats."""
+    return (s[0] + a * k[0], s[1] + a * k[1], s[2] + a * k[2], s[3] + a * k[3],
+            s[4] + a * k[4])
+
+
+def rk4_step(s: Any, duty: float, F_ext: float, h: float, c: Any) -> Any:
+    """One classic RK4 step of size ``h`` of the rig's state ``s`` (a tuple of 5 floats).
+
+    ``c`` is the rig's packed constants (:func:`constants`). On scalars, so the compiled
+    loop allocates nothing; the kernel of one rig and one of many rigs both step with it.
+    """
+    k1 = _derivative(s, duty, F_ext, c)
+    k2 = _derivative(_along(s, 0.5 * h, k1), duty, F_ext, c)
+    k3 = _derivative(_along(s, 0.5 * h, k2), duty, F_ext, c)
+    k4 = _derivative(_along(s, h, k3), duty, F_ext, c)
+    w = h / 6.0
+    return (s[0] + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+            s[1] + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            s[2] + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+            s[3] + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+            s[4] + w * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]))
 
 
 def _advance(y: Any, duty: float, F_ext: float, h: float, n: int, c: Any) -> Any:
-    """``n`` RK4 steps of size ``h`` of the rig from ``y`` (length 4 or 5), duty held.
+    """``n`` RK4 steps of size ``h`` of the rig from ``y``, duty held (:func:`rk4_step`).
 
-    Raises FloatingPointError when the result is not finite.
-
-    ``c`` holds :func:`~pendolo.physics.rig.rig_constants` as a float array (``coast``
-    as 0 or 1): one array crosses into compiled code faster than a tuple.
+    ``y`` is the rig's state, length 5 (or 4 when ``L_a == 0``: ValueError otherwise);
+    ``c`` its packed constants (:func:`constants`). Returns a new array of ``y``'s
+    length. Raises FloatingPointError when the result is not finite.
     """
-    has_current = y.shape[0] == 5
-    y = y.copy()
-    k = np.empty((4, y.shape[0]))
-    tmp = np.empty(y.shape[0])
+    size = y.shape[0]
+    if size != STATE_SIZE and (size != 4 or c[RC.L_a] != 0.0):
+        raise ValueError("rig state must have 5 entries (or 4 with L_a = 0)")
+    s = (y[RS.x], y[RS.x_dot], y[RS.theta], y[RS.theta_dot],
+         y[RS.i_a] if size == STATE_SIZE else 0.0)
     for _ in range(n):
-        for stage in range(4):
-            if stage == 0:
-                tmp[:] = y
-            elif stage == 3:
-                tmp[:] = y + h * k[2]
-            else:
-                tmp[:] = y + 0.5 * h * k[stage - 1]
-            i_a = tmp[4] if has_current else 0.0
-            x_dd, th_dd, di_a = rig_derivative_of(
-                tmp[1], tmp[2], tmp[3], i_a, duty, F_ext, c[0], c[1], c[2], c[3], c[4], c[5],
-                c[6], c[7], c[8], c[9], c[10], c[11], c[12], c[13], c[14], c[15],
-                c[16] != 0.0)
-            k[stage, 0] = tmp[1]
-            k[stage, 1] = x_dd
-            k[stage, 2] = tmp[3]
-            k[stage, 3] = th_dd
-            if has_current:
-                k[stage, 4] = di_a
-        y += (h / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
-    for v in y:
-        if not np.isfinite(v):
+        s = rk4_step(s, duty, F_ext, h, c)
+    out = np.empty(size)
+    for i in range(size):
+        if not np.isfinite(s[i]):
             raise FloatingPointError("non-finite rig state")
-    return y
+        out[i] = s[i]
+    return out
 
 
-_CORES = (accelerations_of, bridge_voltage_of, armature_voltage_of, rig_derivative_of)
+CORES = (
+    _params.q_of,
+    _cartpole.accelerations_of,
+    _motor.motor_speed_of,
+    _motor.cart_force_of,
+    _motor.armature_current_of,
+    _motor.armature_of,
+    _motor.bridge_voltage_of,
+    _motor.armature_voltage_of,
+    _rig.rig_derivative_of,
+)
+"""The physics functions the kernel calls, registered with numba as jitable."""
+
+_PARTS = (_derivative, _along, rk4_step)
+"""The kernel's own steps, jitable as the cores."""
+
+_SOURCES = (_params, _cartpole, _motor, _rig, _layout)
+"""The modules whose source the cached kernel depends on: the cores' and the layouts'."""
 
 
 def _cache_safe(fn: Any) -> Any:
-    """A copy of ``fn`` whose name carries a hash of the physics cores' source.
+    """A copy of ``fn`` whose name carries a hash of its source and the physics'.
 
     numba's on-disk cache only notices changes to the file that defines the compiled
-    function, not to the functions it calls; naming the kernel after the cores' source
-    makes an edited core compile afresh instead of running a stale cached kernel.
+    function, not to the functions it calls nor to the globals it freezes as constants
+    (the layout's indices ``RC.M``, ``RS.x``); naming the kernel after the source of
+    every module in :data:`_SOURCES` makes an edited core or layout compile afresh
+    instead of running a stale cached kernel.
     """
     digest = hashlib.sha256()
-    for core in (fn, *_CORES):
-        digest.update(inspect.getsource(core).encode())
+    for part in (fn, *_PARTS):
+        digest.update(inspect.getsource(part).encode())
+    for module in _SOURCES:
+        digest.update(inspect.getsource(module).encode())
     name = f"{fn.__name__}_{digest.hexdigest()[:12]}"
     copy = types.FunctionType(fn.__code__, fn.__globals__, name, fn.__defaults__)
     copy.__qualname__ = name
@@ -94,7 +138,7 @@ except ImportError:  # pragma: no cover - numba is a dependency; this keeps a fa
     COMPILED = False
     advance = _advance
 else:
-    for _core in _CORES:
+    for _core in (*CORES, *_PARTS):
         register_jitable(_core)
     COMPILED = True
     advance = numba.njit(cache=True)(_cache_safe(_advance))
