@@ -51,6 +51,13 @@ def pid_runs():
         ("berk", (-0.003, 0.0, -0.00004),
          {"input_limits": (-19770.0, 19770.0), "output_limits": (-100.0, 100.0), "bias": 0.0}),
         ("berk", (2.0, 4.0, 0.1), {"input_limits": (0.0, 10.0), "output_limits": (0.0, 20.0)}),
+        # the derivative filter (backward Euler, pole tau_f / (tau_f + T_s)) in each reading
+        ("continuous", (0.01414, 0.0, 0.002493), {"tau_f": 0.01508}),
+        ("continuous", (-0.0006743, -0.0001, -0.001416),
+         {"output_limits": (-100.0, 100.0), "tau_f": 0.01021}),
+        ("per-sample", (2.0, 0.4, 0.5), {"output_limits": (-3.0, 2.0), "tau_f": 0.003}),
+        ("berk", (0.16, 3.0, 0.001), {"input_limits": (-1000.0, 1000.0), "bias": 0.0,
+                                      "tau_f": 0.02}),
     ]
     for n, (scaling, gains, options) in enumerate(configs):
         pid = PID(gains[0], gains[1], gains[2], 0.005, scaling=scaling, **options)
@@ -73,6 +80,10 @@ def pid_runs():
         pid.set_output_limits(lo * 0.5, hi * 0.5)
         for k in range(20):
             show("pid%d.after.%d" % (n, k), pid.update(int(rng.uniform(-100.0, 100.0))))
+        pid.set_derivative_filter(0.0 if pid.tau_f > 0.0 else 0.01)   # off, or on
+        for k in range(10):
+            out = pid.update(int(rng.uniform(-100.0, 100.0)))
+            show("pid%d.refilter.%d" % (n, k), out, pid.components[2])
         pid.reset()
         show("pid%d.reset" % n, pid.output, pid.integral, pid.update(3))
 
@@ -98,9 +109,10 @@ class ToyRig:
                            **buttons)
 
 
-def cascade_run(scaling, gains, rig_phi0, samples, tag):
+def cascade_run(scaling, gains, rig_phi0, samples, tag, tau_f_phi=None, tau_f_x=None):
     c = CascadeController(gains[0], gains[1], gains[2], gains[3], gains[4], gains[5], 0.005,
-                          scaling=scaling, stall_samples=15)
+                          scaling=scaling, stall_samples=15, tau_f_phi=tau_f_phi,
+                          tau_f_x=tau_f_x)
     rig = ToyRig(rig_phi0)
     c.step(Measurement(0, 0, start=True))            # START
     c.step(rig.measurement())                        # CALIBRATE takes the zero
@@ -142,5 +154,7 @@ pid_runs()
 cascade_run("continuous", (0.16, 3.0, 0.0, -0.003, 0.0, -0.00004), 0.0, 300, "cont")
 cascade_run("per-sample", (0.16, 0.015, 0.0, -0.003, 0.0, -0.0001), 0.0, 300, "ps")
 cascade_run("berk", (0.167, 1.73, 0.001, -0.00014, 0.0, -0.00047), 0.0, 300, "berk")
+cascade_run("continuous", (0.01414, 0.0, 0.002493, -0.0006743, 0.0, -0.001416), 0.0, 300,
+            "filtered", tau_f_phi=0.01508, tau_f_x=0.01021)
 supervisor_run()
 print("done")

@@ -35,6 +35,10 @@ def test_presets_are_the_thesis_numbers() -> None:
     for g in GAIN_PRESETS.values():
         assert (g.scaling, g.phi_setpoint_limit_ticks, g.duty_limit) == ("continuous", 100.0,
                                                                           1.0)
+    # the thesis' firmware has no derivative filter; only the tuner's set uses one
+    for g in (theory, practical):
+        assert (g.tau_f_phi, g.tau_f_x) == (0.0, 0.0)
+    assert gain_preset("tuned").tau_f_phi > 0 and gain_preset("tuned").tau_f_x > 0
 
 
 def test_load_gains_by_name_and_unknown_name() -> None:
@@ -49,7 +53,8 @@ def test_load_gains_by_name_and_unknown_name() -> None:
 
 def test_toml_round_trip(tmp_path: Path) -> None:
     g = GainSet(0.2, 2.0, 0.001, -0.002, -1e-5, -0.0001, scaling="per-sample",
-                phi_setpoint_limit_ticks=80.0, duty_limit=0.9)
+                phi_setpoint_limit_ticks=80.0, duty_limit=0.9, tau_f_phi=0.015, tau_f_x=0.01)
+    assert list(g.to_dict())[-2:] == ["tau_f_phi", "tau_f_x"]
     path = tmp_path / "g.toml"
     path.write_text(to_toml(g), encoding="utf-8")
     assert load_gains(path) == g
@@ -86,6 +91,12 @@ def test_a_file_over_a_preset(tmp_path: Path) -> None:
     ('preset = "theory"\nscaling = "berk"\nkp_x = 0.0\n',
      "kp_x must be != 0 with scaling 'berk', got 0.0"),
     ("kp_phi = [\n", "not valid TOML"),
+    ('preset = "theory"\ntau_f_phi = -0.01\n',
+     "tau_f_phi must be >= 0 s and <= 10 s (0: no filter), got -0.01"),
+    ('preset = "theory"\ntau_f_x = 11\n',
+     "tau_f_x must be >= 0 s and <= 10 s (0: no filter), got 11.0"),
+    ('preset = "theory"\ntau_f_x = nan\n', "tau_f_x must be a finite number, got nan"),
+    ('preset = "theory"\ntau_f_phi = "20 ms"\n', "tau_f_phi must be a number, got '20 ms'"),
 ])
 def test_bad_files_give_one_line_messages_with_the_path(tmp_path: Path, text: str,
                                                         message: str) -> None:
@@ -144,6 +155,30 @@ def test_build_cascade_defaults_to_the_thesis_rig() -> None:
     c.step(Measurement(0, 0, start=True))
     c.step(Measurement(0, 0))
     assert c.step(Measurement(0, 50)) == -0.8
+
+
+def test_a_file_sets_the_derivative_filters(tmp_path: Path) -> None:
+    path = tmp_path / "filtered.toml"
+    path.write_text('preset = "theory"\ntau_f_phi = 0.02\n', encoding="utf-8")
+    g = load_gains(path)
+    assert (g.tau_f_phi, g.tau_f_x, g.kp_phi) == (0.02, 0.0, 0.167)
+    c = build_cascade(g)
+    assert (c.pid_phi.tau_f, c.pid_x.tau_f) == (0.02, 0.0)
+    assert repr(c.pid_phi).endswith("tau_f=0.02)")
+
+
+def test_build_cascade_runs_the_filters_of_the_gain_set() -> None:
+    # derivative alone on the rod (kd_phi / T_s = 1 duty per tick), the cart loop off: a
+    # 2-tick step of the rod, then held; the filtered term is -(1 - a) 2, then decays by a
+    g = GainSet(0.0, 0.0, 0.005, 0.0, 0.0, 0.0, tau_f_phi=0.015, tau_f_x=0.01)
+    c = build_cascade(g)
+    c.step(Measurement(0, 0, start=True))
+    c.step(Measurement(0, 0))
+    a = 0.015 / (0.015 + 0.005)
+    first = c.step(Measurement(0, 2))
+    assert first == pytest.approx(-(1 - a) * 2)
+    assert c.step(Measurement(0, 2)) == pytest.approx(a * first)
+    assert (c.pid_phi.tau_f, c.pid_x.tau_f) == (0.015, 0.01)
 
 
 def test_gainset_rejects_nonfinite_directly() -> None:

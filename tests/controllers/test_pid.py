@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
+import struct
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -20,6 +22,22 @@ def run(pid: PID, samples: list[tuple[float, float]]) -> list[float]:
         pid.set_setpoint(sp)
         out.append(pid.update(pv))
     return out
+
+
+def d_terms(pid: PID, pvs: list[float]) -> list[float]:
+    """Feed the process values one per sample; return the derivative term of each."""
+    out = []
+    for pv in pvs:
+        pid.update(pv)
+        out.append(pid.components[2])
+    return out
+
+
+def bits(values: object) -> bytes:
+    """Floats (nested in tuples) as their bytes: equal bytes are the same floats."""
+    if isinstance(values, tuple):
+        return b"".join(bits(v) for v in values)
+    return struct.pack("<d", values)
 
 
 # ---------------------------------------------------------------- hand-computed samples
@@ -147,6 +165,109 @@ def test_berk_clamps_the_input_to_its_span() -> None:
     pid = PID(1.0, 0.0, 0.0, 0.01, scaling="berk", input_limits=(-1.0, 1.0), bias=0.0,
               output_limits=(-10.0, 10.0))
     assert pid.update(-5.0) == approx(1.0)  # pv clamped to -1: e = 1
+
+
+# ---------------------------------------------------------------- derivative filter
+
+
+def test_filtered_derivative_by_hand() -> None:
+    # kd 0.5 s, T_s 0.01 s, tau_f 0.02 s: tauD = 50, a = 0.02/0.03 = 2/3, 1 - a = 1/3
+    pid = PID(0.0, 0.0, 0.5, 0.01, output_limits=(-100.0, 100.0), tau_f=0.02)
+    # k=1: pv 0: dMeas 0, f = 0;  k=2: pv 0.3: f = 0.3/3 = 0.1, d = -50 * 0.1 = -5
+    # k=3: pv 0.3: f = 2/3 * 0.1 = 0.0667, d = -3.333;  k=4: pv 0.6: f = 0.0444 + 0.1
+    assert run(pid, [(0.0, 0.0), (0.0, 0.3), (0.0, 0.3), (0.0, 0.6)]) == approx(
+        [0.0, -5.0, -10.0 / 3.0, -50.0 * (0.2 / 3.0 * 2.0 / 3.0 + 0.1)])
+    assert pid.components[2] == pid.output       # kp = ki = 0: the output is the d term
+    assert pid.tau_f == 0.02
+
+
+def test_filter_is_scipys_backward_euler_of_kd_s_over_tau_s_plus_1() -> None:
+    # independent reference: scipy's backward-difference map of D(s) = kd s / (tau_f s + 1)
+    # from the measurement to the derivative term, run over a random measurement
+    from scipy.signal import cont2discrete, lfilter
+
+    kd, tau_f, T_s = 0.004388, 0.015, 0.005
+    num, den, _ = cont2discrete(([kd, 0.0], [tau_f, 1.0]), T_s, method="backward_diff")
+    pv = [float(v) for v in np.random.default_rng(1).integers(-5, 6, size=200)]
+    expected = -lfilter(np.ravel(num), den, pv)       # u = -D(z) pv, from pv_{-1} = 0
+    pid = PID(0.0, 0.0, kd, T_s, tau_f=tau_f, output_limits=(-1e6, 1e6))
+    got = d_terms(pid, pv)
+    assert got == approx(list(expected), rel=1e-12, abs=1e-15)
+
+
+@pytest.mark.parametrize("scaling", SCALINGS)
+def test_filter_low_passes_the_unfiltered_derivative_term_of_every_scaling(scaling: str) -> None:
+    # the filter is linear and acts on dMeas, so the filtered d term is the unfiltered one
+    # through d_k = a d_{k-1} + (1 - a) d0_k, a = tau_f / (tau_f + T_s), in every reading
+    from scipy.signal import lfilter
+
+    options: dict[str, object] = {"scaling": scaling, "output_limits": (-1e6, 1e6)}
+    if scaling == "berk":
+        options.update(input_limits=(-100.0, 100.0), bias=0.0)
+    T_s, tau_f = 0.01, 0.03
+    a = tau_f / (tau_f + T_s)
+    pv = [float(v) for v in np.random.default_rng(7).uniform(-50.0, 50.0, size=100)]
+    plain = PID(1.0, 2.0, 0.3, T_s, **options)  # type: ignore[arg-type]
+    filtered = PID(1.0, 2.0, 0.3, T_s, tau_f=tau_f, **options)  # type: ignore[arg-type]
+    d0, d = d_terms(plain, pv), d_terms(filtered, pv)
+    assert d == approx(list(lfilter([1.0 - a], [1.0, -a], d0)), rel=1e-9, abs=1e-12)
+
+
+def test_filter_passes_a_steady_ramp_and_keeps_it_across_settings() -> None:
+    # a ramp of 2 units per sample (400 /s at 5 ms): the derivative term -kd 400 = -40
+    pid = PID(0.0, 0.0, 0.1, 0.005, output_limits=(-1e3, 1e3), tau_f=0.01)
+    ramp = [2.0 * k for k in range(200)]
+    for pv in ramp:
+        pid.update(pv)
+    assert pid.components[2] == approx(-40.0, rel=1e-12)
+    pid.set_derivative_filter(None)                  # off: the same derivative, no bump
+    assert pid.update(400.0) == approx(-40.0, rel=1e-12)
+    pid.set_derivative_filter(0.05)                  # on again: still no bump
+    assert pid.update(402.0) == approx(-40.0, rel=1e-12)
+    pid.set_interval(0.01)                           # 4 units per sample now, same rate
+    assert pid.update(406.0) == approx(-40.0, rel=1e-12)
+
+
+def test_berk_filter_keeps_the_rate_when_the_input_span_changes() -> None:
+    pid = PID(1.0, 0.0, 0.1, 0.01, scaling="berk", input_limits=(-100.0, 100.0), bias=0.0,
+              output_limits=(-1e3, 1e3), tau_f=0.02)
+    for k in range(100):
+        pid.update(0.5 * k)                          # 50 units/s
+    d = pid.components[2]
+    pid.set_input_limits(-200.0, 200.0)
+    pid.update(50.0)
+    assert pid.components[2] == approx(d, rel=1e-12)
+
+
+def test_reset_and_bumpless_transfer_clear_the_filter() -> None:
+    pid = PID(0.0, 0.0, 1.0, 0.01, output_limits=(-1e3, 1e3), tau_f=0.05)
+    run(pid, [(0.0, 10.0), (0.0, 30.0)])
+    pid.reset()
+    assert pid.update(0.0) == 0.0                     # no memory of the old difference
+    run(pid, [(0.0, 10.0), (0.0, 30.0)])
+    pid.set_mode(MANUAL)
+    pid.set_output(0.0)
+    pid.set_process_value(30.0)
+    pid.set_mode(AUTO)
+    assert pid.compute() == 0.0                      # nor after manual -> auto
+
+
+def test_filter_repr_and_validation() -> None:
+    pid = PID(0.01414, 0.0, 0.002493, 0.005, tau_f=0.01508)
+    assert repr(pid).endswith("output_limits=(-1.0, 1.0), tau_f=0.01508)")
+    assert "tau_f" not in repr(PID(0.1, 0.0, 0.1, 0.005, tau_f=0.0))
+    for bad, error, message in [(-0.001, ValueError, "tau_f must be >= 0 s (0 or None: no "
+                                                     "filter), got -0.001"),
+                                (math.inf, ValueError, "tau_f must be a finite number, got inf"),
+                                (math.nan, ValueError, "tau_f must be a finite number, got nan"),
+                                ("0.01", TypeError, "tau_f must be a number, got '0.01'"),
+                                (True, TypeError, "tau_f must be a number, got True")]:
+        with pytest.raises(error) as info:
+            PID(1.0, 0.0, 0.1, 0.01, tau_f=bad)
+        assert str(info.value) == message
+        with pytest.raises(error):
+            pid.set_derivative_filter(bad)
+    assert pid.tau_f == 0.01508                       # a refused setting changes nothing
 
 
 # ---------------------------------------------------------------- modes and setters
@@ -368,7 +489,9 @@ def pids(draw: st.DrawFn) -> PID:
     lo = draw(st.floats(min_value=-1e3, max_value=1e3))
     hi = lo + draw(st.floats(min_value=1e-3, max_value=1e3))
     kp, ki, kd = draw(gain), draw(gain), draw(gain)
-    options: dict[str, object] = {"scaling": scaling, "output_limits": (lo, hi)}
+    options: dict[str, object] = {"scaling": scaling, "output_limits": (lo, hi),
+                                  "tau_f": draw(st.one_of(st.none(), st.just(0.0),
+                                                          st.floats(1e-4, 1.0)))}
     if scaling == "berk":
         kp = math.copysign(max(abs(kp), 1e-6), kp)  # tauI = kp/ki and tauD = kd/kp
         ki, kd = math.copysign(ki, kp), math.copysign(kd, kp)
@@ -401,7 +524,7 @@ def test_integral_stays_within_the_output_limits(pid: PID, seq: list) -> None:
 @given(pids(), samples, samples)
 def test_reset_restores_the_initial_state(pid: PID, first: list, second: list) -> None:
     fresh = PID(*pid.gains, pid.T_s, scaling=pid.scaling, output_limits=pid.output_limits,
-                input_limits=pid.input_limits, bias=pid.bias)
+                input_limits=pid.input_limits, bias=pid.bias, tau_f=pid.tau_f)
     run(pid, first)
     pid.reset()
     assert run(pid, second) == run(fresh, second)
@@ -417,3 +540,19 @@ def test_manual_then_auto_starts_from_the_held_output(pid: PID, seq: list) -> No
     pid.set_mode(AUTO)
     if pid.scaling != "berk":
         assert pid.integral == held
+
+
+@settings(max_examples=100, deadline=None)
+@given(pids(), samples)
+def test_no_filter_is_the_thesis_pid_to_the_last_bit(pid: PID, seq: list) -> None:
+    kw = {"scaling": pid.scaling, "output_limits": pid.output_limits,
+          "input_limits": pid.input_limits, "bias": pid.bias}
+    plain, none, zero = (PID(*pid.gains, pid.T_s, **kw),  # type: ignore[arg-type]
+                         PID(*pid.gains, pid.T_s, tau_f=None, **kw),  # type: ignore[arg-type]
+                         PID(*pid.gains, pid.T_s, tau_f=0.0, **kw))  # type: ignore[arg-type]
+    for sp, pv in seq:
+        outs = []
+        for p in (plain, none, zero):
+            p.set_setpoint(sp)
+            outs.append(bits((p.update(pv), p.components, p.integral)))
+        assert outs[0] == outs[1] == outs[2]

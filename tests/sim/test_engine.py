@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from pendolo.controllers.base import Measurement
+from pendolo.controllers.base import Measurement, Status
 from pendolo.controllers.gains import gain_preset
 from pendolo.errors import InputError, SimulationError
 from pendolo.params import params_from_mapping, preset
@@ -20,22 +20,26 @@ INNER_ONLY = replace(gain_preset("theory"), kp_x=0.0, kd_x=0.0)
 
 
 class Constant:
-    """A test controller: RUN at once, then a fixed duty (or a scripted sequence)."""
+    """A test controller: RUN at once, then a fixed duty (or a scripted sequence).
+
+    It has the Controller protocol (reset, step, status, T_s) and no supervisor: nothing
+    stops it at a limit switch. The rig lets the rod go one sample after START.
+    """
 
     T_s = 0.005
 
     def __init__(self, duty=0.0):
         self.duty = duty
-        self.mode = "IDLE"
+        self.status = Status("IDLE")
         self.seen = []
 
     def reset(self):
-        self.mode = "IDLE"
+        self.status.mode = "IDLE"
 
     def step(self, m: Measurement):
         self.seen.append(m)
-        if self.mode == "IDLE":
-            self.mode = "RUN"
+        if self.status.mode == "IDLE":
+            self.status.mode = "RUN"
             return 0.0
         return self.duty(len(self.seen)) if callable(self.duty) else self.duty
 

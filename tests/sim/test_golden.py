@@ -4,7 +4,9 @@
 loop, before ``simulate()`` became a driver over :class:`pendolo.sim.SampledRig`: every gain
 preset x tap, tilt:5, pulse:2:0.1 and start, plain, with the one-sample delay and with
 0.3 ticks of encoder noise. On the machine that recorded them the new driver reproduced
-every array bit for bit. Here what the controller saw and did (ticks, duty, setpoint,
+every array bit for bit. The runs of the ``tuned`` preset were recorded again when that
+preset was re-tuned with its derivative filters (docs/tuning.md); the other presets' runs
+are those of the old engine. Here what the controller saw and did (ticks, duty, setpoint,
 modes) must be identical, and the plant state equal to 1e-6 relative: the last bits of
 sin and cos may differ between C libraries and CPUs, and nothing else may.
 """

@@ -1,12 +1,13 @@
 """Controllers that mirror the firmware: a supervisor around control laws, the thesis' PID.
 
 Every controller is a :class:`Supervisor` (modes, START/RESET, limit-switch, fall and
-stall checks) around a :class:`Law` (the thesis' double loop :class:`CascadeLaw`, ...);
+stall checks) around a :class:`Law` (the thesis' double loop :class:`CascadeLaw`, the
+estimator and state feedback :class:`LQGLaw`, ...);
 :func:`build` makes one from a spec string such as ``cascade:tuned``.
 
-``base``, ``supervisor``, ``pid`` and ``cascade`` are plain Python that MicroPython runs
-unchanged (the board imports this package too); ``gains`` (TOML gain sets) and ``build``
-(spec strings) need CPython and are left out under MicroPython.
+``base``, ``supervisor``, ``pid``, ``cascade`` and ``lqg`` are plain Python that MicroPython runs
+unchanged (the board imports this package too); ``gains`` (TOML gain sets), ``lqg_file``
+(LQG design files) and ``build`` (spec strings) need CPython and are left out under MicroPython.
 """
 
 import sys
@@ -22,6 +23,7 @@ from .base import (
     Status,
 )
 from .cascade import CascadeController, CascadeLaw
+from .lqg import LQGLaw
 from .pid import AUTO, MANUAL, PID, SCALINGS
 from .supervisor import CALIBRATE, FAULT, IDLE, MODES, RUN, Supervisor
 
@@ -34,8 +36,8 @@ __all__ = [
     "FAULT_LIMIT_SWITCH",
     "FAULT_STALL",
     "GAIN_PRESETS",
-    "LAWS",
     "IDLE",
+    "LAWS",
     "MANUAL",
     "MODES",
     "PID",
@@ -45,6 +47,7 @@ __all__ = [
     "CascadeLaw",
     "Controller",
     "GainSet",
+    "LQGLaw",
     "Law",
     "Measurement",
     "Status",

@@ -115,8 +115,8 @@ def build(spec: str, params: RigParams | None = None, **options: Any) -> Supervi
     Examples
     --------
     >>> ctl = build("cascade:tuned")
-    >>> ctl.status.mode, ctl.law.pid_phi.kp
-    ('IDLE', 0.03874)
+    >>> ctl.status.mode, type(ctl.law).__name__
+    ('IDLE', 'CascadeLaw')
     """
     if params is None:
         from pendolo.params import preset

@@ -62,6 +62,9 @@ class CascadeLaw(Law):
         Rod encoder ticks per revolution (2000).
     rail_ticks : int, keyword-only
         Cart encoder ticks over the rail (39540).
+    tau_f_phi, tau_f_x : float or None, keyword-only
+        Time constants [s] of the derivative filters of PID_Phi and PID_X (the PID's
+        ``tau_f``); ``None`` or 0 (default): the thesis' unfiltered derivative.
 
     Attributes
     ----------
@@ -73,7 +76,7 @@ class CascadeLaw(Law):
 
     def __init__(self, kp_phi, ki_phi, kd_phi, kp_x, ki_x, kd_x, T_s, *,
                  scaling="continuous", phi_setpoint_limit_ticks=100.0, duty_limit=1.0,
-                 ticks_per_rev=2000, rail_ticks=39540):
+                 ticks_per_rev=2000, rail_ticks=39540, tau_f_phi=None, tau_f_x=None):
         Law.__init__(self)
         self.ticks_per_rev = positive("ticks_per_rev", ticks_per_rev, " ticks")
         self.rail_ticks = positive("rail_ticks", rail_ticks, " ticks")
@@ -87,11 +90,11 @@ class CascadeLaw(Law):
         self.pid_x = PID(kp_x, ki_x, kd_x, T_s, scaling=scaling,
                          output_limits=(-sp_limit, sp_limit),
                          input_limits=(-x_span, x_span) if berk else None,
-                         bias=0.0 if berk else None)
+                         bias=0.0 if berk else None, tau_f=tau_f_x)
         self.pid_phi = PID(kp_phi, ki_phi, kd_phi, T_s, scaling=scaling,
                            output_limits=(-duty_limit, duty_limit),
                            input_limits=(-phi_span, phi_span) if berk else None,
-                           bias=0.0 if berk else None)
+                           bias=0.0 if berk else None, tau_f=tau_f_phi)
         self.T_s = self.pid_phi.T_s
         self.scaling = scaling
         self.telemetry["phi_setpoint_ticks"] = 0.0
@@ -154,6 +157,9 @@ class CascadeController(Supervisor):
         stall; default 40 (0.2 s at 5 ms).
     calibration_samples : int, keyword-only
         Samples spent in CALIBRATE (duty 0) before the zero is taken; default 1.
+    tau_f_phi, tau_f_x : float or None, keyword-only
+        Time constants [s] of the derivative filters of PID_Phi and PID_X (the PID's
+        ``tau_f``); ``None`` or 0 (default): the thesis' unfiltered derivative.
 
     Attributes
     ----------
@@ -187,11 +193,12 @@ class CascadeController(Supervisor):
     def __init__(self, kp_phi, ki_phi, kd_phi, kp_x, ki_x, kd_x, T_s, *,
                  scaling="continuous", phi_setpoint_limit_ticks=100.0, duty_limit=1.0,
                  ticks_per_rev=2000, rail_ticks=39540, fall_limit_deg=30.0,
-                 stall_duty=0.6, stall_samples=40, calibration_samples=1):
+                 stall_duty=0.6, stall_samples=40, calibration_samples=1,
+                 tau_f_phi=None, tau_f_x=None):
         law = CascadeLaw(kp_phi, ki_phi, kd_phi, kp_x, ki_x, kd_x, T_s, scaling=scaling,
                          phi_setpoint_limit_ticks=phi_setpoint_limit_ticks,
                          duty_limit=duty_limit, ticks_per_rev=ticks_per_rev,
-                         rail_ticks=rail_ticks)
+                         rail_ticks=rail_ticks, tau_f_phi=tau_f_phi, tau_f_x=tau_f_x)
         Supervisor.__init__(self, law, ticks_per_rev=ticks_per_rev,
                             fall_limit_deg=fall_limit_deg, stall_duty=stall_duty,
                             stall_samples=stall_samples,

@@ -3,12 +3,15 @@
 A TOML gain file holds the keys of :class:`GainSet` at top level and an optional
 ``preset = "NAME"``; with a preset, the keys it leaves out come from that preset, without
 one the six gains are required. Every gain is a finite number with ``|gain| <= 1e4``
-(:data:`MAX_GAIN`), ``duty_limit`` is in (0, 1] and ``phi_setpoint_limit_ticks`` in
-(0, 1e7]. Example::
+(:data:`MAX_GAIN`), ``duty_limit`` is in (0, 1], ``phi_setpoint_limit_ticks`` in
+(0, 1e7] and the derivative filters' time constants ``tau_f_phi``, ``tau_f_x`` in
+[0, 10] s (:data:`MAX_TAU_F`; 0, the default, is the thesis' unfiltered derivative).
+Example::
 
     preset = "practical"
     kp_x = -0.002            # override one gain
     scaling = "per-sample"
+    tau_f_phi = 0.02         # filter PID_Phi's derivative, 20 ms
 
 Presets
 -------
@@ -23,9 +26,12 @@ Presets
 
 ``tuned``
     The gains of ``pendolo tune`` (:mod:`pendolo.design.tuning`) for the thesis preset: a
-    PD-PD cascade that keeps the thesis' promise after the 1 N s tap (phi within +-0.5 deg
-    in 1 s, the cart within +-5 mm in 10 s) on the nominal rig and with R_a, b or V_max
-    off by +-20 %, in the thesis' units and signs.
+    PD-PD cascade with filtered derivatives (15 ms on the rod, 10 ms on the cart) that
+    keeps the thesis' promise after the 1 N s tap (phi within +-0.5 deg in 1 s, the cart
+    within +-5 mm in 10 s) on the nominal rig and with R_a, b or V_max off by +-20 %, also
+    with the duty one sample late or 0.3 tick of encoder jitter, with a steady duty RMS
+    of 0.065 at most (the unfiltered set it replaced: 0.42), in the thesis' units and
+    signs.
 
 All presets carry ``scaling = "continuous"``: the thesis never says how its integral and
 derivative gains are scaled by the sample period (docs/thesis.md), and that reading is the one
@@ -52,8 +58,8 @@ from pendolo.params import load_toml
 if TYPE_CHECKING:
     from pendolo.params import RigParams
 
-__all__ = ["GAIN_PRESETS", "MAX_GAIN", "MAX_PHI_SETPOINT_LIMIT", "GainSet", "build_cascade",
-           "gain_preset", "gains_from_mapping", "load_gains", "to_toml"]
+__all__ = ["GAIN_PRESETS", "MAX_GAIN", "MAX_PHI_SETPOINT_LIMIT", "MAX_TAU_F", "GainSet",
+           "build_cascade", "gain_preset", "gains_from_mapping", "load_gains", "to_toml"]
 
 _GAINS = ("kp_phi", "ki_phi", "kd_phi", "kp_x", "ki_x", "kd_x")
 
@@ -64,6 +70,10 @@ of the rod, so 1e4 is far beyond any working loop, and keeps every product finit
 
 MAX_PHI_SETPOINT_LIMIT = 1e7
 """Largest clamp of PID_X's output [ticks]: the largest encoder (sensors.ticks_per_rev)."""
+
+MAX_TAU_F = 10.0
+"""Largest derivative filter time constant [s]: a filter slower than the whole 10 s the
+thesis gives the cart to return has left no derivative to speak of."""
 
 
 def _check_number(key: str, value: Any) -> float:
@@ -106,6 +116,10 @@ class GainSet:
         Clamp of PID_X's output [ticks], > 0; 100 in the thesis (ch. 15).
     duty_limit : float
         Clamp of PID_Phi's output, in (0, 1]; 1 in the thesis (ch. 15).
+    tau_f_phi, tau_f_x : float
+        Time constants [s] of the first-order filters on PID_Phi's and PID_X's derivative
+        (:class:`~pendolo.controllers.pid.PID`'s ``tau_f``), in [0, 10]; 0 (default): none,
+        as in the thesis.
     """
 
     kp_phi: float
@@ -117,6 +131,8 @@ class GainSet:
     scaling: str = "continuous"
     phi_setpoint_limit_ticks: float = 100.0
     duty_limit: float = 1.0
+    tau_f_phi: float = 0.0
+    tau_f_x: float = 0.0
 
     def __post_init__(self) -> None:
         for key in _GAINS:
@@ -133,6 +149,12 @@ class GainSet:
             raise InputError(f"duty_limit must be > 0 and <= 1, got {duty!r}")
         object.__setattr__(self, "phi_setpoint_limit_ticks", limit)
         object.__setattr__(self, "duty_limit", duty)
+        for key in ("tau_f_phi", "tau_f_x"):
+            tau = _check_number(key, getattr(self, key))
+            if not 0.0 <= tau <= MAX_TAU_F:
+                raise InputError(f"{key} must be >= 0 s and <= {MAX_TAU_F:g} s "
+                                 f"(0: no filter), got {tau!r}")
+            object.__setattr__(self, key, tau)
         if self.scaling == "berk":
             self._check_berk()
 
@@ -160,9 +182,11 @@ GAIN_PRESETS: dict[str, GainSet] = {
     "practical": GainSet(kp_phi=0.16, ki_phi=3.0, kd_phi=0.0,
                          kp_x=-0.003, ki_x=0.0, kd_x=-0.00004),
     # `pendolo tune` on the thesis preset (pendolo.design.tuning, docs/tuning.md), rounded
-    # to 4 digits; tests/design/test_tuning.py re-verifies it on the nominal and +-20 % rigs
-    "tuned": GainSet(kp_phi=0.03874, ki_phi=0.0, kd_phi=0.004388,
-                     kp_x=-0.0008329, ki_x=0.0, kd_x=-0.0008590),
+    # to 4 digits; tests/design/test_tuning.py re-verifies it on the nominal and +-20 % rigs,
+    # late and jittered, and its steady duty RMS
+    "tuned": GainSet(kp_phi=0.01414, ki_phi=0.0, kd_phi=0.002493,
+                     kp_x=-0.0006743, ki_x=0.0, kd_x=-0.001416,
+                     tau_f_phi=0.01508, tau_f_x=0.01021),
 }
 """The thesis' gain sets by name (module docstring)."""
 
@@ -278,6 +302,6 @@ def build_cascade(gains: GainSet | str, params: RigParams | None = None,
     return CascadeController(g.kp_phi, g.ki_phi, g.kd_phi, g.kp_x, g.ki_x, g.kd_x,
                              params.timing.T_s, scaling=g.scaling,
                              phi_setpoint_limit_ticks=g.phi_setpoint_limit_ticks,
-                             duty_limit=g.duty_limit,
-                             ticks_per_rev=params.sensors.ticks_per_rev,
+                             duty_limit=g.duty_limit, tau_f_phi=g.tau_f_phi,
+                             tau_f_x=g.tau_f_x, ticks_per_rev=params.sensors.ticks_per_rev,
                              rail_ticks=params.sensors.rail_ticks, **options)

@@ -33,6 +33,24 @@ The ``"berk"`` reading runs Berk's ``PID::compute()``::
     out_n = clamp01(bias_n + Kc * (e_n + tauR * acc - tauD * dMeas_n))
     output = out_n * outSpan + outMin
 
+Derivative filter (optional; off by default, so the thesis' PID is unchanged)
+    ``tau_f`` [s] > 0 low-passes the measurement difference ``dMeas`` of either form before
+    ``tauD`` multiplies it: the backward-Euler (implicit) discretisation of
+    ``kd s / (tau_f s + 1)`` (Simulink's ``Kd N s / (s + N)`` with ``N = 1 / tau_f``)::
+
+        a = tau_f / (tau_f + T_s)                       # pole in z, 0 <= a < 1
+        dMeas_f = a * dMeas_f + (T_s / (tau_f + T_s)) * dMeas  # after line 5, for each form
+        output = ... - tauD * dMeas_f
+
+    so ``C_fb(z) = C_sp(z) + tauD (1 - a) (z - 1) / (z - a)``. The pole is real and in
+    [0, 1) for every ``tau_f >= 0`` (a bilinear map would put it at ``z < 0``, ringing at
+    the Nyquist frequency, for ``tau_f < T_s / 2``); the DC gain of ``dMeas_f / dMeas`` is
+    1, so a steady ramp's derivative comes through unchanged. ``dMeas`` is per sample in
+    the two thesis readings and per second (normalised) in ``"berk"``; the same ``a``
+    serves all three, so each reading's continuous-equivalent derivative ``Kd s``
+    (docs/tuning.md) becomes ``Kd s / (tau_f s + 1)``. ``tau_f = 0`` or ``None`` runs the
+    unfiltered line 5: bit-identical outputs.
+
 References
 ----------
 - Thesis ch. 18, "La mia implementazione del PID in C" (the six lines and the class API).
@@ -65,6 +83,12 @@ SCALINGS = ("continuous", "per-sample", "berk")
 
 def _number(name, value):
     """``value`` as a float, or TypeError/ValueError naming ``name`` if it is not finite."""
+    kind = type(value)
+    if kind is float:                          # the per-sample path: a finite float as is
+        if value - value == 0.0:               # False for inf and nan
+            return value
+    elif kind is int:
+        return float(value)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise TypeError("%s must be a number, got %r" % (name, value))
     if not math.isfinite(value):
@@ -124,13 +148,16 @@ class PID:
         0 is ``out_min``), so a symmetric output range needs ``bias=0.0`` to be centred.
     mode : {AUTO, MANUAL}, keyword-only
         Initial mode. Default :data:`AUTO`.
+    tau_f : float or None, keyword-only
+        Time constant [s] of the first-order filter on the derivative's measurement
+        difference (module docstring), finite and >= 0; ``None`` or 0 (default): none.
 
     Notes
     -----
     ``components`` holds the three terms ``(p, i, d)`` of the last computation in output
     units, so that ``output = clamp(p + i + d)`` (with ``"berk"``,
-    ``clamp(offset + p + i + d)``, ``offset = bias`` or ``out_min``). ``integral`` is the
-    integral term ``i`` as it stands.
+    ``clamp(offset + p + i + d)``, ``offset = bias`` or ``out_min``); with ``tau_f``, ``d``
+    is the filtered term. ``integral`` is the integral term ``i`` as it stands.
 
     In :data:`MANUAL` mode :meth:`compute` returns the output set by :meth:`set_output`
     and changes nothing (Beauregard's ``Compute`` returns false; Berk's ``compute`` ignores
@@ -154,7 +181,7 @@ class PID:
     """
 
     def __init__(self, kp, ki, kd, T_s, *, scaling="continuous", output_limits=(-1.0, 1.0),
-                 input_limits=None, bias=None, mode=AUTO):
+                 input_limits=None, bias=None, mode=AUTO, tau_f=None):
         if scaling not in SCALINGS:
             raise ValueError("unknown scaling %r; expected one of %s"
                              % (scaling, ", ".join(repr(s) for s in SCALINGS)))
@@ -171,6 +198,8 @@ class PID:
         self._bias = None if bias is None else _number("bias", bias)
         self._kp, self._ki, self._kd = self._check_gains(kp, ki, kd)
         self._Kc, self._tauR, self._tauD = self._fold()
+        self._tau_f = self._check_filter(tau_f)
+        self._a, self._b = self._filter_coefficients(self._tau_f, self._T_s)
         self._setpoint = 0.0
         self._check_mode(mode)
         self._auto = mode == AUTO
@@ -198,6 +227,20 @@ class PID:
                 raise ValueError("scaling 'berk' needs kd of the sign of kp (tauD = kd/kp >= 0),"
                                  " got kp=%r, kd=%r" % (kp, kd))
         return kp, ki, kd
+
+    @staticmethod
+    def _check_filter(tau_f):
+        if tau_f is None:
+            return 0.0
+        tau_f = _number("tau_f", tau_f)
+        if not tau_f >= 0.0:
+            raise ValueError("tau_f must be >= 0 s (0 or None: no filter), got %r" % tau_f)
+        return tau_f
+
+    @staticmethod
+    def _filter_coefficients(tau_f, T_s):
+        """``(a, 1 - a)`` of the derivative filter, ``a = tau_f / (tau_f + T_s)``."""
+        return tau_f / (tau_f + T_s), T_s / (tau_f + T_s)
 
     @staticmethod
     def _check_mode(mode):
@@ -233,13 +276,14 @@ class PID:
     # ---------------------------------------------------------------- state
 
     def reset(self):
-        """Forget the past: integral, derivative memory, output and terms back to 0.
+        """Forget the past: integral, derivative memory and filter, output, terms back to 0.
 
         The gains, limits, ``T_s``, scaling, mode and setpoint are kept; the process value
         and its memory become 0.
         """
         self._pv = 0.0
         self._prev_pv = 0.0
+        self._dmeas = 0.0                         # the (filtered) measurement difference
         self._acc = 0.0
         self._output = 0.0
         self._p = self._i = self._d = 0.0
@@ -255,6 +299,7 @@ class PID:
     def _initialize(self):
         """Bumpless transfer from manual to automatic."""
         self._prev_pv = self._pv
+        self._dmeas = 0.0
         if self._scaling == "berk":
             self._acc = 0.0                       # Berk's reset(): accError_ = 0
             self._prev_out_n = self._pegging_memory()
@@ -282,7 +327,7 @@ class PID:
 
     def update(self, pv):
         """Set the process value ``pv`` and compute: one sample. Returns the output."""
-        self.set_process_value(pv)
+        self._pv = _number("process value", pv)              # set_process_value(pv)
         return self.compute()
 
     def _compute_thesis(self):
@@ -291,6 +336,9 @@ class PID:
         error = self._setpoint - pv                            # 1. error = sp - pv
         acc = _clamp(self._acc + self._tauR * error, lo, hi)   # 2-4. accError, anti-windup
         dMeas = pv - self._prev_pv                             # 5. derivative on measurement
+        if self._tau_f > 0.0:                                  #    through the filter:
+            dMeas = self._a * self._dmeas + self._b * dMeas    #    backward Euler, pole a
+        self._dmeas = dMeas
         output = self._Kc * error + acc - (self._tauD * dMeas)  # 6. Kc e + accError - tauD dMeas
         output = _clamp(output, lo, hi)
         self._p = self._Kc * error
@@ -299,6 +347,13 @@ class PID:
         self._i = acc
         self._prev_pv = pv
         return output
+
+    def _filtered(self, dMeas):
+        """The measurement difference through the derivative filter, if there is one."""
+        if self._tau_f > 0.0:
+            dMeas = self._a * self._dmeas + self._b * dMeas   # backward Euler, pole a
+        self._dmeas = dMeas
+        return dMeas
 
     def _scaled(self, value):
         """``value`` in 0..1 of the input span, clamped (Berk's ``scaledPV``)."""
@@ -314,6 +369,7 @@ class PID:
         if not pegged_high and not pegged_low:               # conditional integration
             self._acc += error
         dMeas = (scaled_pv - self._scaled(self._prev_pv)) / self._T_s  # 1/T_s here, in tauD too
+        dMeas = self._filtered(dMeas)
         scaled_bias = 0.0 if self._bias is None else (self._bias - out_min) / out_span
         Kc, tauR, tauD = self._Kc, self._tauR, self._tauD
         out_n = scaled_bias + Kc * (error + (tauR * self._acc) - (tauD * dMeas))
@@ -371,6 +427,7 @@ class PID:
         if self._scaling == "berk":
             folded = self._fold(in_limits=(lo, hi))
             self._acc *= (self._in_max - self._in_min) / (hi - lo)
+            self._dmeas *= (self._in_max - self._in_min) / (hi - lo)   # same rate, new span
             self._Kc, self._tauR, self._tauD = folded
         self._in_min, self._in_max = lo, hi
 
@@ -378,12 +435,16 @@ class PID:
         """Change the sample period (``setInterval``), keeping the integral term.
 
         The folded coefficients are recomputed from ``kp, ki, kd`` (Berk's ``setInterval``
-        scales ``tauD_`` by new/old where its ``tauD / tSample_`` needs old/new).
+        scales ``tauD_`` by new/old where its ``tauD / tSample_`` needs old/new), and the
+        derivative filter's pole from ``tau_f``; its state keeps the rate it estimates.
         """
         T_s = self._check_interval(T_s)
         folded = self._fold(T_s=T_s)
         if self._scaling == "berk":
             self._acc *= self._T_s / T_s               # Berk: accError_ *= tSample_/interval
+        else:
+            self._dmeas *= T_s / self._T_s             # a difference per sample: same rate
+        self._a, self._b = self._filter_coefficients(self._tau_f, T_s)
         self._T_s = T_s
         self._Kc, self._tauR, self._tauD = folded
 
@@ -404,6 +465,16 @@ class PID:
     def set_bias(self, bias):
         """Set the feed-forward added to the output (Berk's ``setBias``); ``None``: none."""
         self._bias = None if bias is None else _number("bias", bias)
+
+    def set_derivative_filter(self, tau_f):
+        """Set the derivative filter's time constant [s]; ``None`` or 0: none.
+
+        The filter's state (the last measurement difference, filtered or not) is kept, so
+        switching the filter on or off does not bump the output.
+        """
+        tau_f = self._check_filter(tau_f)
+        self._a, self._b = self._filter_coefficients(tau_f, self._T_s)
+        self._tau_f = tau_f
 
     # ---------------------------------------------------------------- inspection
 
@@ -485,6 +556,11 @@ class PID:
         """The feed-forward, or ``None``."""
         return self._bias
 
+    @property
+    def tau_f(self):
+        """The derivative filter's time constant [s]; 0.0: no filter."""
+        return self._tau_f
+
     def __repr__(self):
         text = "PID(kp=%r, ki=%r, kd=%r, T_s=%r, scaling=%r, output_limits=%r" % (
             self._kp, self._ki, self._kd, self._T_s, self._scaling, self.output_limits)
@@ -492,6 +568,8 @@ class PID:
             text += ", input_limits=%r" % (self.input_limits,)
         if self._bias is not None:
             text += ", bias=%r" % (self._bias,)
+        if self._tau_f > 0.0:
+            text += ", tau_f=%r" % (self._tau_f,)
         return text + ")"
 
     # ---------------------------------------------------------------- the thesis' C API

@@ -102,16 +102,14 @@ class Supervisor(Controller):
         if fall > 180.0:
             raise ValueError("fall_limit_deg must be <= 180 deg, got %r" % (fall,))
         self.fall_limit_deg = fall
+        self.fall_limit_ticks = fall * self.ticks_per_rev / 360.0
+        """The fall limit in rod ticks: ``fall_limit_deg * ticks_per_rev / 360``."""
         self.stall_duty = positive("stall_duty", stall_duty, "")
         self.stall_samples = count("stall_samples", stall_samples)
         self.calibration_samples = count("calibration_samples", calibration_samples)
         self.status = Status(IDLE, law.telemetry)
         self.reset()
 
-    @property
-    def fall_limit_ticks(self):
-        """The fall limit in rod ticks: ``fall_limit_deg * ticks_per_rev / 360``."""
-        return self.fall_limit_deg * self.ticks_per_rev / 360.0
 
     @property
     def fault_reason(self):
@@ -187,29 +185,28 @@ class Supervisor(Controller):
         return self._hold()
 
     def _run(self, m):
-        self.x = m.x_ticks - self.x_zero
-        self.phi = m.phi_ticks - self.phi_zero
+        x_ticks = m.x_ticks
+        self.x = x = x_ticks - self.x_zero
+        self.phi = phi = m.phi_ticks - self.phi_zero
         law = self.law
         limit = self.fall_limit_ticks
-        if law.fallen(self.phi, limit):
+        if law.fallen(phi, limit):
             return self._fault(FAULT_FALL, "fall: |phi| = %r ticks > %.1f ticks (%g deg)"
-                               % (abs(self.phi), limit, self.fall_limit_deg))
-        if self._stalled(m.x_ticks):
-            return self._fault(FAULT_STALL, "stall: cart count unchanged for %d samples at"
-                               " |duty| >= %g" % (self._still_for, self.stall_duty))
-        self.duty = law.step(self.x, self.phi)
-        if law.mode is not None:
-            self.status.mode = law.mode
-        return self.duty
-
-    def _stalled(self, x_ticks):
-        """Count the samples the cart has not moved while the last duty was high."""
+                               % (abs(phi), limit, self.fall_limit_deg))
+        # stall: the samples the cart has not moved while the last duty was high
         if abs(self.duty) >= self.stall_duty and x_ticks == self._last_x_ticks:
             self._still_for += 1
+            if self._still_for >= self.stall_samples:
+                self._last_x_ticks = x_ticks
+                return self._fault(FAULT_STALL, "stall: cart count unchanged for %d samples"
+                                   " at |duty| >= %g" % (self._still_for, self.stall_duty))
         else:
             self._still_for = 0
         self._last_x_ticks = x_ticks
-        return self._still_for >= self.stall_samples
+        self.duty = duty = law.step(x, phi)
+        if law.mode is not None:
+            self.status.mode = law.mode
+        return duty
 
     def __repr__(self):
         return "Supervisor(law=%r, mode=%r)" % (self.law, self.mode)

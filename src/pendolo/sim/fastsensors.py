@@ -26,19 +26,27 @@ __all__ = ["HERMITE_BULGE", "ScalarRigSensors", "swept_range"]
 class _Switch:
     """:class:`pendolo.physics.sensors.LimitSwitch` for one rig: delayed, latched."""
 
-    __slots__ = ("debounce", "level", "pending", "position", "pressed", "right")
+    __slots__ = ("debounce", "level", "loud", "pending", "position", "pressed", "right")
 
     def __init__(self, position: float, right: bool, debounce: float) -> None:
         self.position, self.right, self.debounce = position, right, debounce
         self.pressed = self.level = False
         self.pending: deque[tuple[float, bool, bool]] = deque()   # (t, contact, reached)
+        self.loud = 0                       # entries of ``pending`` with ``reached``
 
     def sense(self, x: float, t: float, reach: float | None) -> bool:
         pos = self.position
         raw = x >= pos if self.right else x <= pos
         reached = raw or (reach is not None and (reach >= pos if self.right else reach <= pos))
         pending = self.pending
+        if not reached and not self.loud and not self.level:
+            # nothing reached the switch within the delay: it reads open, whatever is due
+            if pending:
+                pending.clear()
+            self.pressed = False
+            return False
         pending.append((t, raw, reached))
+        self.loud += reached
         due = t - self.debounce + TIME_TOL
         if pending[0][0] > due:
             self.pressed = self.level
@@ -46,6 +54,7 @@ class _Switch:
         seen = False
         while pending and pending[0][0] <= due:
             _, self.level, got = pending.popleft()
+            self.loud -= got
             seen = seen or got
         self.pressed = seen
         return seen

@@ -11,13 +11,40 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Event", "Metrics", "Trajectory", "settling_time"]
+__all__ = ["STEADY_AFTER_S", "Event", "Metrics", "Trajectory", "settling_time", "steady_duty"]
 
 Array = NDArray[np.float64]
 
 PHI_BAND_DEG = 0.5   # phi settled inside +-0.5 degree (thesis ch. 15 claim)
 X_BAND_M = 0.005     # x settled inside +-5 mm
 MIN_HOLD_S = 0.5     # and seen there for at least this long before the record ends
+STEADY_AFTER_S = 3.0  # the duty's steady RMS and reversals are taken from this long after it
+
+
+def steady_duty(t: Array, duty: Array, *, since: float,
+                after: float = STEADY_AFTER_S) -> tuple[float | None, float | None]:
+    """The duty's RMS and its sign changes per second from ``since + after`` to the end.
+
+    What a motor feels once the disturbance is over: a duty that flips sign every
+    sample reverses the armature current and hammers the gearbox's backlash even when
+    the rod looks still. Zero samples are skipped in counting sign changes. Both are
+    None when fewer than two samples lie in the span.
+
+    Examples
+    --------
+    >>> t = np.arange(0.0, 5.0, 0.5)
+    >>> steady_duty(t, np.array([0, 0, 0, 0, 0, 0, 0.1, -0.1, 0.1, 0.1]), since=0.0)
+    (0.1, 1.3333333333333333)
+    """
+    t = np.asarray(t, dtype=float)
+    window = t >= since + after - 1e-9
+    d = np.asarray(duty, dtype=float)[window]
+    if d.size < 2:
+        return None, None
+    span = float(t[window][-1] - t[window][0])
+    signs = np.sign(d[d != 0.0])
+    reversals = int(np.count_nonzero(signs[1:] != signs[:-1]))
+    return float(math.sqrt(np.mean(d**2))), reversals / span
 
 COUNT_NOUNS = {"end_stop": "contacts", "limit_switch": "presses", "saturation": "stretches"}
 """What :meth:`Event.describe` calls the parts of a merged event."""
@@ -60,7 +87,10 @@ class Event:
         return text + (f" ({self.count} {noun})" if self.count > 1 else "")
 
     def as_dict(self) -> dict[str, Any]:
-        return {"kind": self.kind, "t": self.t, "t_end": self.t_end, "count": self.count,
+        """The event as JSON types; times rounded to the nanosecond (``k T_s`` as floats
+        shows ``6.1450000000000005``)."""
+        t_end = None if self.t_end is None else round(self.t_end, 9)
+        return {"kind": self.kind, "t": round(self.t, 9), "t_end": t_end, "count": self.count,
                 "detail": self.detail}
 
 
@@ -116,6 +146,12 @@ class Metrics:
     peak_duty: float
     rms_duty: float
     time_saturated_s: float
+    duty_rms_steady: float | None = None
+    """RMS of the duty from :data:`STEADY_AFTER_S` after the disturbance to the end;
+    None when the run is shorter than that."""
+    duty_reversals_per_s: float | None = None
+    """Sign changes of the duty per second over the same span (zero samples skipped):
+    how often the motor's current reverses once the rod is up."""
 
     def as_dict(self) -> dict[str, Any]:
         return dict(self.__dict__)
@@ -137,11 +173,19 @@ class Trajectory:
     duty: Array
     x_ticks: NDArray[np.int64]
     phi_ticks: NDArray[np.int64]
-    phi_setpoint_ticks: Array
     mode: list[str]
+    telemetry: dict[str, Array] = field(default_factory=dict)
+    """The controller's telemetry, one array per name (``status.telemetry``)."""
     events: list[Event] = field(default_factory=list)
     disturbance_t: float = 0.0
     meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def phi_setpoint_ticks(self) -> Array:
+        """The cascade's rod setpoint [ticks] (telemetry ``phi_setpoint_ticks``); zeros
+        for a controller without one."""
+        sp = self.telemetry.get("phi_setpoint_ticks")
+        return np.zeros_like(self.t) if sp is None else sp
 
     @property
     def phi(self) -> Array:
@@ -212,6 +256,7 @@ class Trajectory:
         duty = self.duty[after]
         dt = float(self.t[1] - self.t[0]) if self.t.size > 1 else 0.0
         phi_deg = np.degrees(self.phi)
+        rms_steady, reversals = steady_duty(self.t, self.duty, since=self.disturbance_t)
         return Metrics(
             phi_settle_s=settling_time(self.t, phi_deg, PHI_BAND_DEG, since=self.disturbance_t,
                                        min_hold=MIN_HOLD_S),
@@ -222,21 +267,29 @@ class Trajectory:
             peak_duty=float(np.max(np.abs(duty), initial=0.0)),
             rms_duty=float(math.sqrt(np.mean(duty**2))) if duty.size else 0.0,
             time_saturated_s=float(np.sum(np.abs(duty) >= 1.0 - 1e-12) * dt),
+            duty_rms_steady=rms_steady,
+            duty_reversals_per_s=reversals,
         )
 
-    COLUMNS = ("t", "x", "x_dot", "theta", "theta_dot", "phi", "duty", "x_ticks", "phi_ticks",
-               "phi_setpoint_ticks", "mode")
+    COLUMNS = ("t", "x", "x_dot", "theta", "theta_dot", "phi", "duty", "x_ticks", "phi_ticks")
+    """The CSV's first columns; the telemetry's names and ``mode`` follow."""
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The CSV's columns: :data:`COLUMNS`, the telemetry's names, ``mode``."""
+        return (*self.COLUMNS, *self.telemetry, "mode")
 
     def to_csv(self) -> str:
         """The time series as CSV text, SI units, one row per sample."""
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
-        w.writerow(self.COLUMNS)
+        w.writerow(self.columns)
         phi = self.phi
+        tel = list(self.telemetry.values())
         for k in range(self.t.size):
             w.writerow([f"{self.t[k]:.6f}", repr(float(self.x[k])), repr(float(self.x_dot[k])),
                         repr(float(self.theta[k])), repr(float(self.theta_dot[k])),
                         repr(float(phi[k])), repr(float(self.duty[k])), int(self.x_ticks[k]),
-                        int(self.phi_ticks[k]), repr(float(self.phi_setpoint_ticks[k])),
+                        int(self.phi_ticks[k]), *[repr(float(v[k])) for v in tel],
                         self.mode[k]])
         return buf.getvalue()
