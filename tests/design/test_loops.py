@@ -81,6 +81,27 @@ def test_discrete_pid_tf_reproduces_the_firmware(scaling, kp, ki, kd, T_s):
     assert np.allclose(u, expected, rtol=1e-9, atol=1e-9 * np.max(np.abs(expected)))
 
 
+@pytest.mark.parametrize("tau_f", [0.002, 0.015])
+def test_discrete_filtered_pid_tf_reproduces_the_firmware(tau_f):
+    # pid.py's backward-Euler filter on the measurement difference, N = 1 / tau_f in the
+    # law: u = C_sp sp - C_fb pv, sample for sample
+    from pendolo.controllers.pid import PID
+
+    T_s, (kp, ki, kd) = 0.005, (0.0141, 0.0, 0.0025)
+    rng = np.random.default_rng(3)
+    sp, pv = rng.normal(0.0, 5.0, 300), np.cumsum(rng.normal(0.0, 2.0, 300))
+    pid = PID(kp, ki, kd, T_s, tau_f=tau_f, output_limits=(-1e6, 1e6))
+    expected = []
+    for s_, p_ in zip(sp, pv, strict=True):
+        pid.set_setpoint(float(s_))
+        expected.append(pid.update(float(p_)))
+    law = pid_law(kp, ki, kd, T_s=T_s, N=1.0 / tau_f)
+    t = np.arange(300) * T_s
+    u = (control.forced_response(law.tf(T_s=T_s, path="setpoint"), t, sp).outputs
+         - control.forced_response(law.tf(T_s=T_s), t, pv).outputs)
+    assert np.allclose(u, expected, rtol=1e-9, atol=1e-9 * np.max(np.abs(expected)))
+
+
 def test_equivalent_gains_of_each_reading():
     # docs/controllers.md table: per-sample Ki/T_s, Kd T_s; berk Kd/T_s (docs/controllers.md)
     T = 0.005
@@ -110,7 +131,6 @@ def test_continuous_pid_tf():
      (lambda: pid_law(1, 1, 1, T_s=0.0), "T_s"),
      (lambda: PIDLaw(1, float("nan"), 0), "ki"),
      (lambda: PIDLaw(1, 1, 1, N=-1.0), "N"),
-     (lambda: PIDLaw(1, 1, 1, N=5.0).tf(T_s=0.005), "filtered"),
      (lambda: PIDLaw(1, 1, 1).tf(path="error"), "path"),
      (lambda: cascade_loops(PARAMS, "theory", discrete=True, derivative_filter=5.0), "filter")],
 )

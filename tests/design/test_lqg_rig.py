@@ -17,6 +17,7 @@ import pytest
 
 from pendolo.controllers import build
 from pendolo.controllers.base import Measurement
+from pendolo.controllers.gains import GainSet, build_cascade
 from pendolo.design.tuning import robust_cases
 from pendolo.params import preset
 from pendolo.sim import simulate
@@ -135,14 +136,25 @@ def test_without_the_zero_error_state_the_cart_stays_off_centre() -> None:
                    duration=10))       # and on a calibrated rig it keeps the promise too
 
 
+# the tuner's gains before the derivative filter (docs/tuning.md, "The autotuner")
+UNFILTERED = GainSet(kp_phi=0.03874, ki_phi=0.0, kd_phi=0.004388, kp_x=-0.0008329,
+                     ki_x=0.0, kd_x=-0.000859)
+
+
 def test_the_estimator_is_what_removes_the_chatter() -> None:
     lqg = check(simulate(THESIS, controller=build("lqg", THESIS), scenario="tap",
                          duration=10))
-    cascade = simulate(THESIS, controller=build("cascade:tuned", THESIS), scenario="tap",
-                       duration=10)
-    rms, reversals = steady_duty(cascade)
+    raw = simulate(THESIS, controller=build_cascade(UNFILTERED, THESIS), scenario="tap",
+                   duration=10)
+    rms, reversals = steady_duty(raw)
+    # the derivative of the quantised count: RMS 0.42, 107 reversals/s (docs/control.md)
     assert rms > 10 * lqg["rms"]
     assert reversals > 2 * lqg["reversals"]
+    # the filtered cascade (the shipped tuned) is far quieter, the estimator quieter still
+    filtered = simulate(THESIS, controller=build("cascade:tuned", THESIS), scenario="tap",
+                        duration=10)
+    rms_f, _ = steady_duty(filtered)
+    assert lqg["rms"] < rms_f / 2 < rms / 10
 
 
 def test_other_scenarios_stay_up() -> None:

@@ -2,12 +2,7 @@
 
 import math
 
-import matplotlib
-
-matplotlib.use("Agg")
-
 import control
-import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -15,9 +10,10 @@ from hypothesis import strategies as st
 
 from pendolo.controllers.pid import SCALINGS
 from pendolo.design.loops import cascade_loops
-from pendolo.design.nyquist import LOOP_KEYS, loop_reports, nyquist_analysis
+from pendolo.design.nyquist import LOOP_KEYS, loop_reports, loops_document, nyquist_analysis
 from pendolo.design.zpk import LoopFunction
 from pendolo.params import preset
+from pendolo.viz.canvas import subplots
 from pendolo.viz.nyquist import axis_labels, plot_loops, plot_nyquist
 
 PARAMS = preset()
@@ -35,12 +31,6 @@ def reports(gains="theory", scaling="continuous", discrete=False, T_s=None):
 def lf(zeros, poles, gain, dt=None):
     return LoopFunction(np.array(zeros, dtype=complex), np.array(poles, dtype=complex),
                         gain, dt)
-
-
-@pytest.fixture(autouse=True)
-def _close_figures():
-    yield
-    plt.close("all")
 
 
 # ---------------------------------------------------------------- closed forms
@@ -250,7 +240,7 @@ def test_plot_far_parts_on_a_circle_and_discrete_labels():
 
 
 def test_plot_into_one_axes_adds_an_inset_and_loops_grid():
-    fig, ax = plt.subplots()
+    fig, ax = subplots(1, 1, width=6.0, height=4.0)
     _, (full, zoom) = plot_nyquist(reports()["inner_p_only"], axes=ax)
     assert full is ax and zoom in ax.child_axes
     fig, grid = plot_loops(reports(), suptitle="theory")
@@ -260,3 +250,20 @@ def test_plot_into_one_axes_adds_an_inset_and_loops_grid():
         plot_loops([])
     with pytest.raises(ValueError, match="max_magnitude"):
         plot_nyquist(reports()["inner"], max_magnitude=0.5)
+
+
+# ---------------------------------------------------------------- the document
+
+
+def test_loops_document_holds_every_loop_and_the_cascade():
+    loops = cascade_loops(PARAMS, "theory")
+    reps = reports()
+    doc = loops_document(loops, reps)
+    assert [k for k in doc if k in LOOP_KEYS] == list(LOOP_KEYS)
+    for key, rep in reps.items():
+        assert doc[key]["stable"] is rep.stable
+        assert doc[key]["encirclements"] == rep.encirclements
+    assert doc["scaling"] == "continuous" and doc["discrete"] is False
+    assert doc["cascade"]["stable"] is loops.cascade_stable is False   # the thesis' gains fail
+    assert len(doc["cascade"]["closed_loop_poles"]) == len(loops.cascade_poles)
+    assert doc["inner_law"] == loops.inner_law.as_dict()

@@ -4,7 +4,8 @@
     the cascade's loop functions (``L_Phi``, the inner loop, ``L_X``, the outer loop) and
     closed-loop poles, in s or in z, for any gains and PID scaling (thesis ch. 13-15);
 ``nyquist``
-    encirclements, the generalised Nyquist criterion of ch. 14, margins;
+    encirclements, the generalised Nyquist criterion of ch. 14, margins, and the document
+    of the loops and their verdicts (``pendolo loops --json``, the report);
 ``zpk``
     loop functions kept as zeros, poles and gain, integrators exact;
 ``tuning``
@@ -25,7 +26,7 @@ from pendolo.design.loops import (
     pid_law,
     tap_response,
 )
-from pendolo.design.nyquist import NyquistResult, loop_reports, nyquist_analysis
+from pendolo.design.nyquist import NyquistResult, loop_reports, loops_document, nyquist_analysis
 from pendolo.design.tuning import TuningResult, evaluate, lqr_gains, margins, tune
 from pendolo.design.zpk import LoopFunction
 
@@ -41,6 +42,7 @@ __all__ = [
     "cascade_poles",
     "evaluate",
     "loop_reports",
+    "loops_document",
     "lqr_gains",
     "margins",
     "nyquist_analysis",

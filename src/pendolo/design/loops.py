@@ -188,17 +188,19 @@ class PIDLaw:
                 D = self.kd * s if self.N is None else self.kd * self.N * s / (s + self.N)
                 C = C + D
             return C
-        if self.N is not None:
-            raise ValueError("a filtered derivative has no firmware counterpart; "
-                             "analyse it in continuous time (T_s=None)")
         Kc, tauR, tauD = self.folded(T_s)
         z = control.tf([1.0, 0.0], [1.0], T_s)
         C = control.tf([Kc], [1.0], T_s)
         if tauR:
             C = C + tauR * z / (z - 1)                                # accError += tauR e
         if path == "feedback" and tauD:
-            C = C + tauD * (z - 1) / z                                # tauD (pv - prev pv)
+            a = self.filter_pole(T_s)                   # pid.py's tau_f = 1 / N, backward Euler
+            C = C + tauD * (1 - a) * (z - 1) / (z - a)                # tauD (pv - prev pv)
         return C
+
+    def filter_pole(self, T_s: float) -> float:
+        """The firmware filter's pole ``a = tau_f / (tau_f + T_s)``, ``tau_f = 1 / N``."""
+        return 0.0 if self.N is None else (1.0 / self.N) / (1.0 / self.N + T_s)
 
     def as_dict(self) -> dict[str, Any]:
         """The gains as plain JSON values."""
@@ -308,12 +310,13 @@ def _pid_modes(law: PIDLaw, T_s: float | None) -> tuple[list[Mode], list[float]]
             D[1] -= kd * N                                   # u -= kd N (pv - w)
         return modes, D
     Kc, tauR, tauD = law.folded(T_s)
-    D = [Kc + tauR, -(Kc + tauR + tauD)]                     # Kc e + tauR e - tauD pv
+    a = law.filter_pole(T_s)
+    D = [Kc + tauR, -(Kc + tauR + tauD * (1 - a))]           # Kc e + tauR e - tauD (1-a) pv
     modes = []
     if tauR:
         modes.append((1.0, [tauR, -tauR], 1.0))              # accError += tauR e, u += acc
     if tauD:
-        modes.append((0.0, [0.0, 1.0], tauD))                # prev pv = pv, u += tauD prev
+        modes.append((a, [0.0, 1.0], tauD * (1 - a) ** 2))   # w+ = a w + pv: the filter
     return modes, D
 
 
@@ -456,8 +459,12 @@ class CascadeLoops:
 
 def _laws(gains: GainSet, T_s: float, form: str, N: float | None) -> tuple[PIDLaw, PIDLaw]:
     g = gains
-    inner = pid_law(g.kp_phi, g.ki_phi, g.kd_phi, scaling=g.scaling, T_s=T_s, form=form, N=N)
-    outer = pid_law(g.kp_x, g.ki_x, g.kd_x, scaling=g.scaling, T_s=T_s, form=form, N=N)
+    def n(tau: float) -> float | None:          # the gain set's own filter, unless N is given
+        return N if N is not None else (1.0 / tau if tau > 0.0 else None)
+    inner = pid_law(g.kp_phi, g.ki_phi, g.kd_phi, scaling=g.scaling, T_s=T_s, form=form,
+                    N=n(g.tau_f_phi))
+    outer = pid_law(g.kp_x, g.ki_x, g.kd_x, scaling=g.scaling, T_s=T_s, form=form,
+                    N=n(g.tau_f_x))
     return inner, outer
 
 
@@ -607,6 +614,7 @@ def tap_response(params: RigParams, gains: GainSet | str, *, scaling: str | None
     """
     import control
 
+    from pendolo.analysis.rig_linear import linear_size
     from pendolo.physics.rig import rest_state, rig_tap
 
     g, T = _resolve(params, gains, scaling, T_s)
@@ -614,8 +622,9 @@ def tap_response(params: RigParams, gains: GainSet | str, *, scaling: str | None
     dt = T if discrete else None
     sys = _cascade(params, inner_law, outer_law, dt, ["rig.x", "rig.phi", "pid_phi.u"])
     rest = rest_state(params)
+    n = linear_size(params)                  # the linear model's states (4 when L_a = 0)
     X0 = np.zeros(sys.nstates)
-    X0[: rest.size] = rig_tap(rest, _finite("impulse_Ns", impulse_Ns), params) - rest
+    X0[:n] = (rig_tap(rest, _finite("impulse_Ns", impulse_Ns), params) - rest)[:n]
     step = T if discrete else min(T, 1e-3)
     t = np.arange(0.0, _positive_T_s(duration) + step / 2, step)
     resp = control.initial_response(sys, T=t, X0=X0)

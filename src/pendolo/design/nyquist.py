@@ -26,6 +26,7 @@ is checked against the closed-loop poles themselves.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -35,11 +36,9 @@ from numpy.typing import NDArray
 from pendolo.design.zpk import LoopFunction
 
 if TYPE_CHECKING:
-    from matplotlib.figure import Figure
-
     from pendolo.design.loops import CascadeLoops
 
-__all__ = ["LOOP_KEYS", "NyquistResult", "loop_reports", "nyquist_analysis"]
+__all__ = ["LOOP_KEYS", "NyquistResult", "loop_reports", "loops_document", "nyquist_analysis"]
 
 Array = NDArray[np.complex128]
 
@@ -66,6 +65,8 @@ def _count(poles: Array, dt: float | None) -> tuple[int, int]:
 @dataclass(frozen=True, eq=False)
 class NyquistResult:
     """The Nyquist analysis of one loop function.
+
+    :func:`pendolo.viz.nyquist.plot_nyquist` draws it.
 
     Attributes
     ----------
@@ -172,12 +173,6 @@ class NyquistResult:
             "closed_loop_poles": list(self.closed_loop_poles),
             "loop": self.loop.describe(),
         }
-
-    def plot(self, ax: Any = None, **options: Any) -> tuple[Figure, Any]:
-        """Draw the curve: :func:`pendolo.viz.nyquist.plot_nyquist`."""
-        from pendolo.viz.nyquist import plot_nyquist
-
-        return plot_nyquist(self, axes=ax, **options)
 
 
 def _finite_or_none(value: float) -> float | None:
@@ -336,3 +331,48 @@ def loop_reports(loops: CascadeLoops) -> dict[str, NyquistResult]:
     loop_of = {"inner_p_only": loops.inner_p_only, "inner": loops.inner,
                "outer": loops.outer}
     return {key: nyquist_analysis(loop_of[key], label=labels[key]) for key in LOOP_KEYS}
+
+
+def loops_document(loops: CascadeLoops, reports: Mapping[str, NyquistResult]) -> dict[str, Any]:
+    """The loops and their Nyquist verdicts as one document (``pendolo loops --json``).
+
+    Parameters
+    ----------
+    loops : CascadeLoops
+        From :func:`pendolo.design.loops.cascade_loops`.
+    reports : mapping of str to NyquistResult
+        From :func:`loop_reports` (``loops``' own), in the order to list them.
+
+    Returns
+    -------
+    dict
+        ``gains``, ``scaling``, ``discrete``, ``T_s``, the two PID laws
+        (``inner_law``, ``outer_law``), the loop functions ``L_Phi`` and ``L_X``, one
+        entry per report (:meth:`NyquistResult.as_dict`), ``cascade`` (its closed-loop
+        poles and whether it is stable) and ``inner_all_poles``; numpy values and
+        complex poles as they are (:func:`pendolo.io.to_jsonable` makes it JSON).
+
+    Examples
+    --------
+    >>> from pendolo.controllers.gains import load_gains
+    >>> from pendolo.design.loops import cascade_loops
+    >>> from pendolo.params import preset
+    >>> loops = cascade_loops(preset(), load_gains("tuned"))
+    >>> doc = loops_document(loops, loop_reports(loops))
+    >>> [k for k in doc if k in LOOP_KEYS] == list(LOOP_KEYS)
+    True
+    >>> doc["cascade"]["stable"], doc["outer"]["stable"]
+    (True, True)
+    """
+    doc: dict[str, Any] = {
+        "gains": loops.gains.to_dict(), "scaling": loops.gains.scaling,
+        "discrete": loops.discrete, "T_s": loops.T_s,
+        "inner_law": loops.inner_law.as_dict(), "outer_law": loops.outer_law.as_dict(),
+        "L_Phi": loops.plant_phi.describe(), "L_X": loops.x_from_phi_setpoint.describe(),
+    }
+    for key, rep in reports.items():
+        doc[key] = rep.as_dict()
+    doc["cascade"] = {"closed_loop_poles": list(loops.cascade_poles),
+                      "stable": loops.cascade_stable}
+    doc["inner_all_poles"] = list(loops.inner_all_poles)
+    return doc
