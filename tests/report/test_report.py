@@ -7,11 +7,6 @@ import math
 import re
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 from PIL import Image
@@ -19,6 +14,7 @@ from PIL import Image
 from pendolo.controllers import gains as gains_module
 from pendolo.params import params_from_mapping, preset
 from pendolo.report import (
+    PENDING,
     SECTIONS,
     Column,
     Context,
@@ -32,7 +28,6 @@ from pendolo.report import results as report_results
 from pendolo.report.fall import MODELS, fall_time, fall_times, plot_fall_times
 from pendolo.report.html import fmt, fmt_pct, fmt_poly, fmt_roots, render_table
 from pendolo.report.sections import (
-    PENDING,
     closed_loop_section,
     commands_section,
     errata_section,
@@ -155,8 +150,6 @@ def test_a_new_gain_preset_appears_in_the_closed_loop(monkeypatch):
     rows = section.tables[1].rows
     assert [r[0] for r in rows] == list(extra)
     assert set(section.data["closed_loop"]) == set(extra)
-    for plot in section.plots:
-        plt.close(plot.fig)
 
 
 def test_context_knows_the_thesis_preset():
@@ -219,19 +212,16 @@ def test_fall_times_scale_with_the_model_and_the_length():
 
 def test_fall_time_plot_shows_both_models():
     res = fall_times(np.linspace(0.1, 1.5, 5))
-    fig, ax = plot_fall_times(res, mark_length=0.5)
-    try:
-        lines = {line.get_label(): line for line in ax.get_lines()}
-        rod = next(v for k, v in lines.items() if k.startswith("uniform rod"))
-        tip = next(v for k, v in lines.items() if k.startswith("mass at the tip"))
-        assert np.allclose(rod.get_ydata(), res.times["uniform"])
-        assert np.allclose(tip.get_xdata(), res.lengths)
-        assert "this rig's rod, 0.5 m" in lines
-        assert ax.get_xlabel() == "rod length d [m]" and ax.get_ylabel() == "fall time [s]"
-        assert ax.get_xlim()[1] >= 1.5 and ax.get_ylim()[0] == 0.0
-        assert "1 to 30 degrees" in ax.get_title()
-    finally:
-        plt.close(fig)
+    _, ax = plot_fall_times(res, mark_length=0.5)
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    rod = next(v for k, v in lines.items() if k.startswith("uniform rod"))
+    tip = next(v for k, v in lines.items() if k.startswith("mass at the tip"))
+    assert np.allclose(rod.get_ydata(), res.times["uniform"])
+    assert np.allclose(tip.get_xdata(), res.lengths)
+    assert "this rig's rod, 0.5 m" in lines
+    assert ax.get_xlabel() == "rod length d [m]" and ax.get_ylabel() == "fall time [s]"
+    assert ax.get_xlim()[1] >= 1.5 and ax.get_ylim()[0] == 0.0
+    assert "1 to 30 degrees" in ax.get_title()
 
 
 def _section(report, key):
@@ -289,26 +279,22 @@ def test_nyquist_tables_state_n_p_z_for_every_gain_set(built):
 def test_nyquist_figures_through_what_was_drawn():
     ctx = Context(preset(), ReportOptions.quick())
     section = nyquist_section(ctx)
-    try:
-        plots = {p.name: p for p in section.plots}
-        assert list(plots) == ["nyquist_theory_inner_p_only", "nyquist_theory_inner",
-                               "nyquist_theory_outer", "nyquist_tuned_outer"]
-        expect = {"nyquist_theory_inner_p_only": "N = +0, P = 1, Z = P - N = 1: unstable",
-                  "nyquist_theory_inner": "N = +1, P = 1, Z = P - N = 0: stable",
-                  "nyquist_theory_outer": "N = -2, P = 0, Z = P - N = 2: unstable",
-                  "nyquist_tuned_outer": "N = +1, P = 1, Z = P - N = 0: stable"}
-        for name, plot in plots.items():
-            full, zoom = plot.fig.axes[:2]
-            assert expect[name] in full.get_title() and expect[name] in plot.caption
-            assert full.get_xlabel() == "Re L(jω)" and full.get_ylabel() == "Im L(jω)"
-            assert sum(len(line.get_xdata()) for line in full.get_lines()) > 100
-            half = 12.0 if name == "nyquist_theory_outer" else 2.0   # its loops ~10 wide
-            assert zoom.get_xlim() == pytest.approx((-1.0 - half, -1.0 + half))
-            assert zoom.get_ylim() == pytest.approx((-half, half))
-            assert any(h.get_label() == "-1" for h in full.get_legend_handles_labels()[0])
-    finally:
-        for plot in section.plots:
-            plt.close(plot.fig)
+    plots = {p.name: p for p in section.plots}
+    assert list(plots) == ["nyquist_theory_inner_p_only", "nyquist_theory_inner",
+                           "nyquist_theory_outer", "nyquist_tuned_outer"]
+    expect = {"nyquist_theory_inner_p_only": "N = +0, P = 1, Z = P - N = 1: unstable",
+              "nyquist_theory_inner": "N = +1, P = 1, Z = P - N = 0: stable",
+              "nyquist_theory_outer": "N = -2, P = 0, Z = P - N = 2: unstable",
+              "nyquist_tuned_outer": "N = +1, P = 1, Z = P - N = 0: stable"}
+    for name, plot in plots.items():
+        full, zoom = plot.fig.axes[:2]
+        assert expect[name] in full.get_title() and expect[name] in plot.caption
+        assert full.get_xlabel() == "Re L(jω)" and full.get_ylabel() == "Im L(jω)"
+        assert sum(len(line.get_xdata()) for line in full.get_lines()) > 100
+        half = 12.0 if name == "nyquist_theory_outer" else 2.0   # its loops ~10 wide
+        assert zoom.get_xlim() == pytest.approx((-1.0 - half, -1.0 + half))
+        assert zoom.get_ylim() == pytest.approx((-half, half))
+        assert any(h.get_label() == "-1" for h in full.get_legend_handles_labels()[0])
 
 
 def test_investigation_and_tuning_sections(built):
@@ -323,7 +309,8 @@ def test_investigation_and_tuning_sections(built):
     assert "No reading of the firmware makes either printed gain set" in report.html
     tuning = _section(report, "tuning")
     rigs = tuning["tables"]["rigs"]["rows"]
-    assert rigs[0][0] == "nominal" and len(rigs) == 7
+    # the seven rigs (nominal, R_a, b, V_max +-20 %), each plain, delayed and with jitter
+    assert rigs[0][0] == "nominal" and len(rigs) == 7 * 3
     assert all(r[-1] == "yes" for r in rigs)
     assert tuning["data"]["evaluation"]["meets"] is True
     assert set(tuning["data"]["margins"]) == {"inner", "outer"}

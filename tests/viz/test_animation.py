@@ -6,10 +6,6 @@ import os
 import stat
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-
 import numpy as np
 import pytest
 from PIL import Image
@@ -178,7 +174,8 @@ def test_motion_span_ends_with_the_fall_or_the_settling():
     m = settled.metrics()
     t0, t1 = settled.motion_span()
     assert t1 == pytest.approx(settled.disturbance_t + max(m.phi_settle_s, m.x_settle_s))
-    assert settled.motion_span(max_s=0.5) == pytest.approx((t0, t0 + 0.5))
+    span = t1 - t0
+    assert settled.motion_span(max_s=span / 2) == pytest.approx((t0, t0 + span / 2))
     # no fault, not settled (0.6 s is too short to be seen settled): all of it
     short = simulate(gains="theory", scenario="tilt:3", duration=0.6)
     assert short.meta["final_mode"] == "RUN" and short.metrics().x_settle_s is None

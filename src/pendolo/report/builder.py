@@ -1,173 +1,43 @@
 """The report builder: sections in, HTML and a JSON sidecar out.
 
-A section is a function ``section(ctx) -> Section``. The builder calls each in order
-with one shared :class:`Context` (the parameters, the options, a cache of computed
-results so sections share simulations), renders its parts (HTML text,
+A section is a function ``section(ctx) -> Section`` (:mod:`pendolo.report.context`). The
+builder calls each of :data:`pendolo.report.registry.SECTIONS` in order with one shared
+:class:`~pendolo.report.context.Context` (the parameters, the options, a cache of
+computed results so sections share simulations), renders its parts (HTML text,
 :class:`~pendolo.report.html.Table`, :class:`~pendolo.report.html.Plot`) and records
 every table's raw values, every figure and every command in the sidecar, so a test can
-compare the report's numbers with what the commands print.
+compare the report's numbers with what the commands print. The builder imports the
+registry, never a section module.
 """
 
 from __future__ import annotations
 
 import html
 import json
-import re
-import shlex
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from pendolo import __version__
 from pendolo.params import RigParams, preset
-from pendolo.report.html import Plot, Table, page, png_bytes, render_plot, render_table
+from pendolo.report import registry
+from pendolo.report.context import Context, ReportOptions, Section, SectionFunction
+from pendolo.report.html import Plot, Table, page, render_plot, render_table
+from pendolo.viz.canvas import figure_png
 
 if TYPE_CHECKING:
     from pendolo.io import OutputPlan
 
 __all__ = [
-    "Context",
-    "Part",
     "Progress",
     "Report",
-    "ReportOptions",
-    "Section",
-    "SectionFunction",
     "build_report",
     "stage_report",
     "write_report",
 ]
 
-Part = str | Table | Plot
-"""What a section is made of: raw HTML, a table, or a figure."""
-
-
-@dataclass(frozen=True)
-class ReportOptions:
-    """How long the report's runs are, and the figures' resolution.
-
-    Attributes
-    ----------
-    openloop_s : float
-        Length of the open-loop tap [s] (the thesis' plot: 60 s).
-    closedloop_s : float
-        Simulated time after the release in the closed-loop runs [s].
-    filmstrip_s : float
-        Part of the closed-loop run the filmstrip shows, from the release [s].
-    filmstrip_frames : int
-        Instants in the filmstrip.
-    fall_lengths : int
-        Rod lengths in the mass-distribution sweep, 0.1 to 1.5 m.
-    dpi : int
-        Resolution of the embedded figures.
-    investigation_sample_times : tuple of float
-        Sample periods [s] of the gain investigation (``pendolo gains --investigate``
-        tries 1, 2, 5 and 10 ms).
-    """
-
-    openloop_s: float = 60.0
-    closedloop_s: float = 10.0
-    filmstrip_s: float = 1.5
-    filmstrip_frames: int = 6
-    fall_lengths: int = 57
-    dpi: int = 100
-    investigation_sample_times: tuple[float, ...] = (0.001, 0.002, 0.005, 0.010)
-
-    @classmethod
-    def quick(cls) -> ReportOptions:
-        """Short runs and coarse sweeps: a draft in a few seconds."""
-        return cls(openloop_s=8.0, closedloop_s=2.0, filmstrip_s=1.0, fall_lengths=8, dpi=60,
-                   investigation_sample_times=(0.005,))
-
-
-@dataclass
-class Context:
-    """What every section sees: parameters, options, a cache.
-
-    Attributes
-    ----------
-    params : RigParams
-    options : ReportOptions
-    params_file : str or None
-        The ``--params`` file, for the commands the report prints.
-    cache : dict
-        Results computed once and shared by sections (see :meth:`cached`).
-    commands : list of str
-        Every command the sections have printed so far, in order.
-    """
-
-    params: RigParams
-    options: ReportOptions = field(default_factory=ReportOptions)
-    params_file: str | None = None
-    cache: dict[str, Any] = field(default_factory=dict)
-    commands: list[str] = field(default_factory=list)
-
-    @property
-    def thesis(self) -> bool:
-        """Whether the parameters are the thesis preset."""
-        return self.params == preset("thesis")
-
-    @property
-    def source(self) -> str:
-        """Where the parameters come from, in words."""
-        return f"parameter file {self.params_file}" if self.params_file else "preset thesis"
-
-    def cached(self, key: str, compute: Callable[[], Any]) -> Any:
-        """The result of ``compute()``, computed once per ``key``."""
-        if key not in self.cache:
-            self.cache[key] = compute()
-        return self.cache[key]
-
-    def command(self, name: str, *args: str) -> str:
-        """A command line with this report's ``--params``."""
-        words = ["pendolo", name]
-        if self.params_file:
-            words += ["--params", self.params_file]
-        return " ".join([*(shlex.quote(w) for w in words), *args])
-
-
-@dataclass
-class Section:
-    """One chapter of the report.
-
-    Attributes
-    ----------
-    title : str
-    parts : sequence of str, Table or Plot
-        In reading order; strings are HTML (use the helpers of :mod:`pendolo.report.html`).
-    chapter : str
-        The thesis chapters it follows, e.g. ``"ch. 6"``.
-    commands : list of str
-        Command lines that regenerate its numbers and figures.
-    data : dict
-        JSON-ready results for the sidecar (e.g. the whole ``pendolo model --json``).
-    key : str
-        Anchor and sidecar key; default: from the title.
-    """
-
-    title: str
-    parts: Sequence[Part]
-    chapter: str = ""
-    commands: list[str] = field(default_factory=list)
-    data: dict[str, Any] = field(default_factory=dict)
-    key: str = ""
-
-    def __post_init__(self) -> None:
-        if not self.key:
-            self.key = re.sub(r"[^a-z0-9]+", "-", self.title.lower()).strip("-")
-
-    @property
-    def tables(self) -> list[Table]:
-        return [p for p in self.parts if isinstance(p, Table)]
-
-    @property
-    def plots(self) -> list[Plot]:
-        return [p for p in self.parts if isinstance(p, Plot)]
-
-
-SectionFunction = Callable[[Context], Section]
 Progress = Callable[[int, int, str, float], None]
 """Called after each section with (number, of how many, title, seconds it took)."""
 
@@ -200,7 +70,7 @@ def _render(section: Section, number: int, ctx: Context, figures: dict[str, byte
         elif isinstance(part, Plot):
             if part.name in figures:
                 raise ValueError(f"two figures are named {part.name!r}")
-            png = figures[part.name] = png_bytes(part.fig, dpi=ctx.options.dpi)
+            png = figures[part.name] = figure_png(part.fig, dpi=ctx.options.dpi)
             out.append(render_plot(part.name, png, part.caption))
             plots.append({"name": part.name, "caption": part.caption, "png_bytes": len(png)})
         else:
@@ -252,7 +122,8 @@ def build_report(params: RigParams | None = None, *, params_file: str | None = N
     options : ReportOptions, optional
         Run lengths; ``ReportOptions.quick()`` for a fast draft.
     sections : sequence of callables, optional
-        ``section(ctx) -> Section`` in order; default :data:`pendolo.report.SECTIONS`.
+        ``section(ctx) -> Section`` in order; default
+        :data:`pendolo.report.registry.SECTIONS`.
     progress : callable, optional
         Called after each section (see :data:`Progress`).
 
@@ -260,12 +131,14 @@ def build_report(params: RigParams | None = None, *, params_file: str | None = N
     -------
     Report
     """
-    from pendolo.report.sections import PENDING, SECTIONS
-
     start = time.perf_counter()
     ctx = Context(params if params is not None else preset(), options or ReportOptions(),
                   params_file)
-    funcs = list(SECTIONS if sections is None else sections)
+    from pendolo.physics.rig import check_simulable
+
+    # a rig the integrators cannot take is refused now, not after minutes of sections
+    check_simulable(ctx.params, T_s=ctx.params.timing.T_s, duration=ctx.options.openloop_s)
+    funcs = list(registry.SECTIONS if sections is None else sections)
     figures: dict[str, bytes] = {}
     bodies, records, toc = [], [], []
     for i, func in enumerate(funcs, 1):
@@ -285,7 +158,7 @@ def build_report(params: RigParams | None = None, *, params_file: str | None = N
             "params": ctx.params.to_dict(), "options": asdict(ctx.options),
             "sections": records, "commands": list(ctx.commands),
             "build_s": time.perf_counter() - start}
-    doc = page("pendolo: the thesis reproduced", _header(ctx, PENDING),
+    doc = page("pendolo: the thesis reproduced", _header(ctx, registry.PENDING),
                "<h2>Contents</h2><ol>" + "".join(toc) + "</ol>", "\n".join(bodies),
                f"pendolo {__version__} · {html.escape(ctx.source)}")
     return Report(doc, to_jsonable(data), figures)

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import base64
 import html
-import io
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -29,7 +28,6 @@ __all__ = [
     "fmt_roots",
     "page",
     "paragraph",
-    "png_bytes",
     "rel_error",
     "render_plot",
     "render_table",
@@ -262,16 +260,6 @@ class Plot:
     name: str
     fig: Figure
     caption: str
-
-
-def png_bytes(fig: Figure, *, dpi: int = 100) -> bytes:
-    """The figure as PNG bytes, without the software tag."""
-    import matplotlib.pyplot as plt
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
-    plt.close(fig)
-    return buf.getvalue()
 
 
 def render_plot(name: str, png: bytes, caption: str) -> str:

@@ -10,13 +10,14 @@ if TYPE_CHECKING:
     from pendolo.design.nyquist import NyquistResult
     from pendolo.design.tuning import Evaluation
     from pendolo.experiments import OpenLoopResult
-    from pendolo.report.builder import Context
+    from pendolo.report.context import Context
     from pendolo.sim.trajectory import Trajectory
 
 __all__ = [
     "TUNED",
     "closed_loop",
     "closed_loop_doc",
+    "controller_run",
     "gain_sets",
     "investigation",
     "loops",
@@ -71,6 +72,24 @@ def closed_loop(ctx: Context, gains: str) -> Trajectory:
     return traj
 
 
+def controller_run(ctx: Context, spec: str) -> Trajectory:
+    """The run of any controller spec (``lqg``, ``cascade:tuned``) after the tap, shared.
+
+    A cascade spec shares its run with :func:`closed_loop` of the same preset.
+    """
+    if spec.startswith("cascade:") and spec.removeprefix("cascade:") in gain_sets():
+        return closed_loop(ctx, spec.removeprefix("cascade:"))
+
+    def compute() -> Trajectory:
+        from pendolo.sim import simulate
+
+        return simulate(ctx.params, controller=spec, scenario=CLOSED_LOOP_SCENARIO,
+                        duration=ctx.options.closedloop_s)
+
+    traj: Trajectory = ctx.cached(f"controller_run:{spec}", compute)
+    return traj
+
+
 def closed_loop_doc(traj: Trajectory) -> dict[str, Any]:
     """The fields of ``pendolo simulate --json`` the report prints."""
     from pendolo.io import to_jsonable
@@ -120,10 +139,10 @@ def loops(ctx: Context, gains: str, *, discrete: bool = False) -> Loops:
 
 def loops_doc(ctx: Context, gains: str, *, discrete: bool = False) -> dict[str, Any]:
     """The document of ``pendolo loops --gains NAME [--discrete] --json``."""
-    from pendolo.cli.loops import document
+    from pendolo.design.nyquist import loops_document
     from pendolo.io import to_jsonable
 
-    doc: dict[str, Any] = to_jsonable(document(*loops(ctx, gains, discrete=discrete)))
+    doc: dict[str, Any] = to_jsonable(loops_document(*loops(ctx, gains, discrete=discrete)))
     return doc
 
 

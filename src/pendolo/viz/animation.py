@@ -15,7 +15,8 @@ The scene is drawn in metres, with equal axis scales:
 
 :func:`save_animation` writes a GIF (Pillow, always available with matplotlib) or an
 MP4 (ffmpeg, when installed) atomically; :func:`filmstrip` draws ``n`` instants side by
-side in one figure. matplotlib is imported inside the functions, with the Agg backend.
+side in one figure. The figures are built outside pyplot on an Agg canvas
+(:mod:`pendolo.viz.canvas`): the user's matplotlib backend is left alone.
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pendolo.errors import InputError
+from pendolo.viz.canvas import figure
+from pendolo.viz.plots import controller_label
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -69,16 +72,6 @@ MAX_FPS = 100
 """A GIF's frame delay is counted in 1/100 s: 100 frames per second at most."""
 
 ROD_COLOR, GHOST_COLOR, SWITCH_COLOR = "tab:blue", "tab:orange", "tab:red"
-
-
-def _figure(width: float, height: float) -> Figure:
-    """A figure outside pyplot, drawn by Agg."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
 
 
 def rod_tip(x: Any, phi: Any, length: float) -> tuple[Any, Any]:
@@ -287,7 +280,7 @@ class _Traces:
 
 def _title(traj: Trajectory) -> str:
     meta = traj.meta
-    return (f"Scenario {meta.get('scenario', '?')}, gains {meta.get('gains', '?')}, "
+    return (f"Scenario {meta.get('scenario', '?')}, controller {controller_label(meta)}, "
             f"T_s = {1e3 * float(meta.get('T_s', 0.0)):g} ms")
 
 
@@ -300,7 +293,7 @@ class _Animator:
 
     def __init__(self, traj: Trajectory, params: RigParams, title: str | None) -> None:
         self.traj = traj
-        self.fig = fig = _figure(8.0, 4.0)
+        self.fig = fig = figure(8.0, 4.0)
         grid = fig.add_gridspec(2, 2, width_ratios=(1.55, 1.0))
         self.scene = RigScene(fig.add_subplot(grid[:, 0]), traj, params, legend=False)
         self.traces = _Traces(fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, 1]),
@@ -553,7 +546,7 @@ def filmstrip(traj: Trajectory, n: int = 6, *, params: RigParams | None = None,
     t0, t1 = (float(t[0]), float(t[-1])) if t_range is None else map(float, t_range)
     times = np.linspace(t0, t1, n)
     idx = np.clip(np.searchsorted(t, times + 1e-9, side="right") - 1, 0, t.size - 1)
-    fig = _figure(2.3 * cols + 0.3, 2.1 * rows + 0.7)
+    fig = figure(2.3 * cols + 0.3, 2.1 * rows + 0.7)
     grid = np.atleast_1d(fig.subplots(rows, cols, sharex=True, sharey=True)).ravel()
     axes = list(grid[:n])
     for ax in grid[n:]:

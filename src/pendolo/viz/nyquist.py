@@ -1,7 +1,8 @@
 """Nyquist plots of the cascade's loops: the whole curve and a zoom near -1 (ch. 14-15).
 
-matplotlib is imported inside the functions (Agg backend when none is chosen); every
-function returns its figure and axes and draws nothing else.
+Every function returns its figure and axes and draws nothing else; new figures are built
+outside pyplot on an Agg canvas (:mod:`pendolo.viz.canvas`), so the user's matplotlib
+backend is left alone. Save one with :func:`pendolo.viz.canvas.figure_png`.
 """
 
 from __future__ import annotations
@@ -10,6 +11,8 @@ from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from pendolo.viz.canvas import subplots
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -23,16 +26,8 @@ CRITICAL_COLOR = "tab:red"
 
 
 def _subplots(nrows: int, ncols: int, *, width: float, height: float) -> tuple[Figure, Any]:
-    """A grid of axes; the Agg backend unless one was chosen."""
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(nrows, ncols, figsize=(width, height), constrained_layout=True,
-                             squeeze=False)
-    return fig, axes
+    """A grid of axes, shape ``(nrows, ncols)``, on a new figure outside pyplot."""
+    return subplots(nrows, ncols, width=width, height=height, squeeze=False)
 
 
 def axis_labels(discrete: bool) -> tuple[str, str]:

@@ -1,23 +1,25 @@
 """Plots of simulated runs; each returns its figure and axes and draws nothing else.
 
-matplotlib is imported inside the functions, with the Agg backend when none is chosen,
-so importing this module is cheap and works without a display.
+The figures are built outside pyplot on an Agg canvas (:mod:`pendolo.viz.canvas`), so
+importing this module or drawing leaves the user's matplotlib backend alone and needs no
+display; :func:`figure_png` is the package's one PNG writer.
 """
 
 from __future__ import annotations
 
-import io
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from pendolo.viz.canvas import figure, figure_png, subplots
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from pendolo.sim.trajectory import Trajectory
 
-__all__ = ["EVENT_LEGEND", "SPAN_LEGEND", "figure_png", "new_figure", "plot_trajectory",
-           "render_png"]
+__all__ = ["EVENT_LEGEND", "SPAN_LEGEND", "controller_label", "figure_png", "new_figure",
+           "plot_trajectory", "render_png"]
 
 # how each kind of instant is marked on a time axis: a vertical line
 EVENT_LEGEND = {
@@ -28,49 +30,32 @@ EVENT_LEGEND = {
     "fault": ("tab:red", "fault"),
 }
 
-# how each kind of interval is shaded, all sides and contacts under one legend entry
+# how each kind of interval is shaded, all sides and contacts under one legend entry:
+# colour, opacity, label, and the band of the axes' height it covers (the switch is a strip
+# along the top so that it never mixes with the end stop's grey)
 SPAN_LEGEND = {
-    "end_stop": ("0.25", 0.30, "cart at an end stop"),
-    "limit_switch": ("tab:red", 0.15, "limit switch pressed"),
+    "end_stop": ("0.25", 0.30, "cart at an end stop", (0.0, 1.0)),
+    "limit_switch": ("tab:red", 0.45, "limit switch pressed", (0.9, 1.0)),
 }
 
 
 def new_figure(nrows: int, *, height: float = 2.2, width: float = 8.0) -> tuple[Figure, Any]:
-    """A figure with ``nrows`` stacked axes sharing the time axis."""
-    import matplotlib
-
-    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(nrows, 1, sharex=True, figsize=(width, height * nrows + 0.8),
-                             constrained_layout=True)
+    """A figure with ``nrows`` stacked axes sharing the time axis (outside pyplot, Agg)."""
+    fig, axes = subplots(nrows, 1, sharex=True, width=width, height=height * nrows + 0.8)
     for ax in np.atleast_1d(axes):
         ax.grid(True, alpha=0.3)
     return fig, axes
 
 
-def figure_png(fig: Figure, *, dpi: int = 110) -> bytes:
-    """The figure as PNG bytes (then closed)."""
-    import matplotlib.pyplot as plt
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    plt.close(fig)
-    return buf.getvalue()
-
-
 def render_png(result: Any, *, size: tuple[float, float] = (8.0, 6.0), dpi: int = 120) -> bytes:
-    """PNG bytes of ``result.plot(fig)`` drawn into a fresh Agg figure (no pyplot state)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    """PNG bytes of ``result.plot(fig)`` drawn into a fresh figure (:func:`figure_png`).
 
-    fig = Figure(figsize=size, layout="constrained")
-    FigureCanvasAgg(fig)
+    For results that draw into a figure they are given, such as
+    :meth:`pendolo.experiments.OpenLoopResult.plot`.
+    """
+    fig = figure(*size)
     result.plot(fig)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    return buf.getvalue()
+    return figure_png(fig, dpi=dpi)
 
 
 def _mark_events(axes: Any, traj: Trajectory) -> tuple[list[Any], list[str]]:
@@ -81,13 +66,13 @@ def _mark_events(axes: Any, traj: Trajectory) -> tuple[list[Any], list[str]]:
     seen: dict[str, Any] = {}
     for ev in traj.events:
         if ev.t_end is not None and ev.kind in SPAN_LEGEND:
-            color, alpha, label = SPAN_LEGEND[ev.kind]
+            color, alpha, label, (y0, y1) = SPAN_LEGEND[ev.kind]
             # at least a sample, and wide enough to be seen: 0.4 % of the record
             visible = 0.004 * float(traj.t[-1] - traj.t[0]) if len(traj.t) > 1 else 0.0
             t_end = max(ev.t_end, ev.t + max(float(traj.meta.get("T_s", 0.0)), visible))
             for i, ax in enumerate(axes):
-                span = ax.axvspan(ev.t, t_end, color=color, alpha=alpha, lw=0,
-                                  label=label if i == 0 and label not in seen else None)
+                span = ax.axvspan(ev.t, t_end, ymin=y0, ymax=y1, color=color, alpha=alpha,
+                                  lw=0, label=label if i == 0 and label not in seen else None)
                 seen.setdefault(label, span)
         elif ev.t_end is None and ev.kind in EVENT_LEGEND:
             color, label = EVENT_LEGEND[ev.kind]
@@ -107,6 +92,12 @@ def _hanging_lines(ax: Any, phi_deg: Any) -> None:
         if lo - 30.0 <= level <= hi + 30.0:
             ax.axhline(level, color="0.5", ls=":", lw=1.0, label="hanging" if first else None)
             first = False
+
+
+def controller_label(meta: dict[str, Any]) -> str:
+    """The controller of a run as its metadata names it (``cascade:tuned``, ``lqg``)."""
+    return str(meta.get("controller") or (f"cascade:{meta['gains']}" if meta.get("gains")
+                                          else "?"))
 
 
 def plot_trajectory(traj: Trajectory, *, title: str | None = None) -> tuple[Figure, Any]:
@@ -135,9 +126,10 @@ def plot_trajectory(traj: Trajectory, *, title: str | None = None) -> tuple[Figu
     ticks_per_deg = float(traj.meta.get("ticks_per_rev", 2000)) / 360.0
     a_phi, a_x, a_u = axes
     phi_deg = np.degrees(traj.phi_unwrapped)
-    a_phi.plot(t, phi_deg, color="tab:blue", label="rod angle phi")
-    a_phi.plot(t, traj.phi_setpoint_ticks / ticks_per_deg, color="tab:orange", ls="-",
-               lw=1.0, label="rod setpoint (from PID_X)")
+    a_phi.plot(t, phi_deg, color="tab:blue", zorder=3, label="rod angle phi")
+    if "phi_setpoint_ticks" in traj.telemetry:           # the cascade's outer loop
+        a_phi.plot(t, traj.phi_setpoint_ticks / ticks_per_deg, color="tab:orange", ls="-",
+                   lw=0.8, alpha=0.7, zorder=1, label="rod setpoint (from PID_X)")
     if np.max(np.abs(phi_deg), initial=0.0) > 90.0:
         _hanging_lines(a_phi, phi_deg)
     a_phi.set_ylabel("phi [deg]")
@@ -163,6 +155,6 @@ def plot_trajectory(traj: Trajectory, *, title: str | None = None) -> tuple[Figu
         fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8,
                    frameon=False)
     meta = traj.meta
-    fig.suptitle(title or (f"Closed loop, scenario {meta.get('scenario', '?')}, gains "
-                           f"{meta.get('gains', '?')}, T_s = {1e3 * meta.get('T_s', 0):g} ms"))
+    fig.suptitle(title or (f"Closed loop, scenario {meta.get('scenario', '?')}, controller "
+                           f"{controller_label(meta)}, T_s = {1e3 * meta.get('T_s', 0):g} ms"))
     return fig, axes

@@ -1,12 +1,13 @@
-"""The report's sections, in the order of the thesis' chapters.
+"""The report's sections: one function ``section(ctx) -> Section`` each.
 
-Adding a section is writing one function ``section(ctx) -> Section`` (in one of these
-modules or a new one) and one line in :data:`SECTIONS`; see docs/report.md.
+Grouped by subject in the modules below and re-exported here; their order in the report
+is :data:`pendolo.report.registry.SECTIONS` (docs/report.md). A section module imports
+:mod:`pendolo.report.context`, :mod:`pendolo.report.html` and
+:mod:`pendolo.report.results`, never the builder or the registry.
 """
 
 from __future__ import annotations
 
-from pendolo.report.builder import SectionFunction
 from pendolo.report.sections.closing import commands_section, errata_section
 from pendolo.report.sections.mass import mass_section
 from pendolo.report.sections.model import equations_section, equilibria_section, linear_section
@@ -21,8 +22,6 @@ from pendolo.report.sections.rig import parameters_section
 from pendolo.report.sections.tuning import investigation_section, tuning_section
 
 __all__ = [
-    "PENDING",
-    "SECTIONS",
     "closed_loop_section",
     "commands_section",
     "equations_section",
@@ -38,24 +37,3 @@ __all__ = [
     "rig_section",
     "tuning_section",
 ]
-
-SECTIONS: list[SectionFunction] = [
-    parameters_section,      # ch. 1, 5, 9, 11, 16
-    equations_section,       # ch. 6
-    equilibria_section,      # ch. 6
-    linear_section,          # ch. 6, 12
-    rig_section,             # ch. 7-10, 12-13, 15: L_Phi and L_X
-    open_loop_section,       # ch. 12
-    nyquist_section,         # ch. 13-15: every gain preset, in s and in z
-    closed_loop_section,     # ch. 15, 18; every gain preset
-    filmstrip_section,       # ch. 15, 20
-    investigation_section,   # ch. 15, 18: the readings of the printed gains
-    tuning_section,          # the autotuner's gains on the seven rigs
-    mass_section,            # ch. 15
-    errata_section,
-    commands_section,        # last: it lists the commands of all the others
-]
-"""The sections of the report, in order."""
-
-PENDING: tuple[str, ...] = ()
-"""What the report will add as the modules it needs arrive (named in its header)."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import html
 
-from pendolo.report.builder import Context, Part, Section
+from pendolo.report.context import Context, Part, Section
 from pendolo.report.html import Column, Table, paragraph
 from pendolo.report.thesis import ERRATA, OPEN_POINTS
 

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from pendolo.report.builder import Context, Part, Section
+from pendolo.report.context import Context, Part, Section
 from pendolo.report.fall import MODELS, fall_times
 from pendolo.report.html import Column, Plot, Table, paragraph
 

@@ -6,7 +6,7 @@ from dataclasses import replace
 from typing import Any
 
 from pendolo.report import results
-from pendolo.report.builder import Context, Part, Section
+from pendolo.report.context import Context, Part, Section
 from pendolo.report.html import Column, Table, code, fmt_poly, paragraph, rel_error
 from pendolo.report.thesis import LINEAR
 

@@ -6,7 +6,7 @@ import html
 from typing import TYPE_CHECKING, Any
 
 from pendolo.report import results
-from pendolo.report.builder import Context, Part, Section
+from pendolo.report.context import Context, Part, Section
 from pendolo.report.html import Column, Plot, Table, paragraph
 
 if TYPE_CHECKING:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from pendolo.report import results
-from pendolo.report.builder import Context, Part, Section
+from pendolo.report.context import Context, Part, Section
 from pendolo.report.html import Column, Table, code, fmt_poly, fmt_roots, paragraph, rel_error
 from pendolo.report.thesis import (
     L_PHI_GAIN,

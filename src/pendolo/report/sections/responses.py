@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 
 from pendolo.errors import SimulationError
 from pendolo.report import results
-from pendolo.report.builder import Context, Part, Section
+from pendolo.report.context import Context, Part, Section
 from pendolo.report.html import Column, Plot, Table, paragraph, rel_error
 from pendolo.report.thesis import CLOSED_LOOP_CLAIM, OPEN_LOOP
 

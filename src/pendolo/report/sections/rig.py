@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pendolo.params import fields_of
 from pendolo.report import results
-from pendolo.report.builder import Context, Part, Section
+from pendolo.report.context import Context, Part, Section
 from pendolo.report.html import Column, Table, paragraph
 from pendolo.report.thesis import PARAMETER_SOURCES
 

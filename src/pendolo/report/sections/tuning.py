@@ -6,7 +6,7 @@ import html
 from typing import TYPE_CHECKING, Any
 
 from pendolo.report import results
-from pendolo.report.builder import Context, Part, Section
+from pendolo.report.context import Context, Part, Section
 from pendolo.report.html import Column, Table, paragraph
 
 if TYPE_CHECKING:
@@ -113,7 +113,7 @@ def _gains_row(gains: Any) -> list[Any]:
 
 def _case_row(case: CaseResult, promise: dict[str, float]) -> list[Any]:
     return [case.case, case.phi_settle_s, promise["phi_settle_s"], case.x_settle_s,
-            promise["x_settle_s"], case.rms_duty, case.peak_x_m,
+            promise["x_settle_s"], case.rms_duty, case.duty_rms_steady, case.peak_x_m,
             ", ".join(case.events) or "none", "yes" if case.meets else "no"]
 
 
@@ -132,13 +132,16 @@ def _tuning_tables(ctx: Context, margins: dict[str, dict[str, Any]]) -> list[Tab
     ev = results.tuned_evaluation(ctx)
     gains = Table("tuned_gains", ["gain set", "Kp_Phi [1/tick]", "Ki_Phi [1/(tick s)]",
                                   "Kd_Phi [s/tick]", "Kp_X", "Ki_X [1/s]", "Kd_X [s]",
-                                  Column("reading", "text")],
-                  [[results.TUNED, *_gains_row(ev.gains)]], "The tuned gains (PD-PD)")
+                                  Column("reading", "text"), "tau_f Phi [s]", "tau_f X [s]"],
+                  [[results.TUNED, *_gains_row(ev.gains), ev.gains.tau_f_phi,
+                    ev.gains.tau_f_x]],
+                  "The tuned gains (PD-PD), with the derivative filters' time constants")
     cases = Table("rigs", ["rig", "phi settles [s]", "promise: phi [s]", "x settles [s]",
-                           "promise: x [s]", "RMS duty", "peak |x| [m]",
+                           "promise: x [s]", "RMS duty", "RMS duty from 3 s", "peak |x| [m]",
                            Column("events", "text"), Column("keeps the promise", "text")],
                   [_case_row(c, PROMISE) for c in ev.cases],
-                  "After the 1 N s tap, 11 s, on the nominal rig and R_a, b, V_max +-20 %")
+                  "After the 1 N s tap, 11 s, on the nominal rig and R_a, b, V_max +-20 %, "
+                  "each also with the duty one sample late and with 0.3 tick of jitter")
     t_ms = f"{1e3 * ctx.params.timing.T_s:g} ms"
     marg = Table("margins", ["loop", "gain margin [dB]", "phase margin [deg]",
                              Column("Nyquist verdict", "text")],
@@ -155,7 +158,7 @@ def _verdict(ctx: Context) -> str:
     robust = {True: "stays stable", False: "does NOT stay stable",
               None: "was not checked"}[ev.gain_robust]
     worst = ("" if worst_phi is None or worst_x is None else
-             f" Worst of the seven rigs: phi settles in {worst_phi:.3f} s, x in "
+             f" Worst of the 21 runs: phi settles in {worst_phi:.3f} s, x in "
              f"{worst_x:.2f} s.")
     return (f"On this rig the tuned gains {keeps} the promise (phi within 0.5 degree in 1 s, "
             f"x within 5 mm in 10 s, no limit switch) on every rig.{worst} With either "
@@ -167,26 +170,32 @@ def _remarks(ctx: Context) -> str:
     ev = results.tuned_evaluation(ctx)
     inner = results.loops(ctx, results.TUNED)[1]["inner"]
     tick_deg = 360.0 / ctx.params.sensors.ticks_per_rev
-    chatter = ev.gains.kd_phi / ctx.params.timing.T_s
+    T_s, tau = ctx.params.timing.T_s, ev.gains.tau_f_phi
+    chatter = ev.gains.kd_phi / T_s * T_s / (tau + T_s)    # first sample of the filter
+    steady = max(c.duty_rms_steady for c in ev.cases)
     alone = ("unstable by design" if not inner.stable else "stable")
     return (f"The loops are PD-PD: no integral, so no windup after the tap. The inner loop "
             f"alone is {alone} ({inner.verdict}, continuous); the outer loop stabilises the "
-            f"cascade. The duty chatters once the rod is up: one rod tick is "
-            f"{tick_deg:.2f} degree and Kd_Phi / T_s turns a one-tick step into "
-            f"{chatter:.2f} of duty; a real rig would want a filtered derivative or a finer "
-            "rod encoder.")
+            f"cascade. One rod tick is {tick_deg:.2f} degree; with the derivative filtered "
+            f"({1e3 * tau:.3g} ms) a one-tick step moves the duty by {chatter:.2f} in its "
+            f"first sample, and once the rod is up the duty's RMS is at most {steady:.3f} "
+            "(docs/tuning.md: 0.42 with the unfiltered gains of the first tuner).")
 
 
 def tuning_section(ctx: Context) -> Section:
-    """The autotuner's gains on the seven rigs, their margins, against the promise."""
+    """The autotuner's gains on the seven rigs (plain, delayed, with jitter), their margins."""
     margins = _margins(ctx)
     parts: list[Part] = [
         paragraph("pendolo tune plays the role of Simulink's PID Tuner (ch. 15) but judges "
                   "candidates on the nonlinear, quantised, sampled-data rig, on seven rigs at "
-                  "once: the nominal one and R_a, b or V_max moved by -20 % and +20 %. Seeds "
+                  "once (the nominal one and R_a, b or V_max moved by -20 % and +20 %), each "
+                  "as it is, with the duty one sample late and with 0.3 tick of encoder "
+                  "jitter. Seeds "
                   "from a discrete LQR (with PD terms only the cascade is a state feedback), "
-                  "then Nelder-Mead on the logarithms of the four gains; deterministic. It "
-                  "takes about 40 s, so the report does not re-run it: the gain preset "
+                  "then Nelder-Mead on the logarithms of the four gains and the two derivative "
+                  "filters' time constants, with the duty's chatter in the cost; "
+                  "deterministic. It takes about 30 s, so the report does not re-run it: the "
+                  "gain preset "
                   f"'{results.TUNED}' is its result for the thesis preset, evaluated here."),
         *_tuning_tables(ctx, margins),
         paragraph(_verdict(ctx)),
