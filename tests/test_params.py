@@ -60,6 +60,17 @@ def test_toml_round_trip(tmp_path):
         assert loaded == preset(name)
 
 
+@pytest.mark.parametrize("name", ["thesis", "consistent-rod"])
+def test_toml_comments_start_in_one_column(name):
+    # consistent-rod's I = 0.11 * 0.25 / 12 has a 19-digit repr, longer than any other value
+    text = to_toml(preset(name))
+    rows = [line for line in text.splitlines() if " = " in line and not line.startswith("#")]
+    assignments = [row.split(" #", 1)[0].rstrip() for row in rows]
+    columns = {row.index(" # [") for row in rows}
+    assert columns == {max(map(len, assignments))}           # one space after the longest
+    assert all(tomllib.loads(row)[row.split(" = ")[0]] is not None for row in rows)
+
+
 def test_partial_file_overrides_default(tmp_path):
     path = tmp_path / "p.toml"
     path.write_text('[cartpole]\nM = 1\n\n[motor]\nR_a = 10.5\n')

@@ -20,7 +20,7 @@ def test_five_second_gif_frames_and_size(tmp_path, capsys):
         assert im.info["duration"] == 40
     assert out.stat().st_size < 3_000_000                   # a 5 s GIF stays small
     assert doc["animation"]["size_bytes"] == out.stat().st_size
-    assert doc["scenario"] == "tap" and doc["gains"] == "theory"
+    assert doc["scenario"] == "tap" and doc["controller"] == "cascade:theory"
 
 
 def test_text_output_and_filmstrip(tmp_path, capsys):
@@ -52,6 +52,9 @@ def test_mp4_without_ffmpeg_is_exit_2(tmp_path, capsys, monkeypatch):
      (["--fps", "0"], "--fps"),
      (["--fps", "500"], "--fps"),
      (["--frames", "0"], "--frames"),
+     (["--frames", "3"], "--frames needs --filmstrip F.png, got only --frames 3"),
+     (["--filmstrip-span", "0:1"], "--filmstrip-span needs --filmstrip F.png"),
+     (["--filmstrip", "s.png", "--frames", "25"], "--frames must be >= 1 and <= 24, got 25"),
      (["--filmstrip", "strip.jpg"], "--filmstrip"),
      (["--scenario", "spin"], "scenario"),
      (["--duration", "-1"], "duration"),
@@ -64,3 +67,15 @@ def test_bad_input_is_one_line_exit_2(argv, key, tmp_path, capsys, monkeypatch):
     lines = captured.err.strip().splitlines()
     assert captured.out == "" and len(lines) == 1 and key in lines[0]
     assert not (tmp_path / "out" / "animation.gif").exists()
+
+
+def test_the_output_help_says_which_directories_are_made(tmp_path, capsys, monkeypatch):
+    from pendolo.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    text = " ".join(sub.choices["animate"].format_help().split())
+    assert "out/ is made if missing; a file you name must be in an existing directory" in text
+    monkeypatch.chdir(tmp_path)
+    assert main(["animate", "-o", "nodir/x.gif"]) == 2
+    assert "-o: output directory 'nodir' does not exist" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []

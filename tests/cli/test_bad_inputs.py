@@ -267,7 +267,14 @@ def _option_cases() -> list[Case]:
         case(*sim, "--seed", str(2**32), expect="--seed must be an integer >= 0 and < 2**32"),
         case(*sim, "--seed", "1.5", expect=("argument --seed", "invalid int value: '1.5'")),
         case(*sim, "--seed", "abc", expect=("argument --seed", "invalid int value")),
-        case(*sim, "--controller", "lqr", expect=("--controller", "invalid choice")),
+        case(*sim, "--controller", "lqr", expect=("--controller", "unknown law 'lqr'")),
+        case(*sim, "--controller", "lqg", "--gains", "tuned",
+             expect="--gains and --controller: give one"),
+        case(*sim, "--controller", "cascade:", expect="nothing after ':'"),
+        case(*sim, "--controller", "lqg", "--scaling", "berk",
+             expect="--scaling reads the cascade's gains"),
+        case(*sim, "--controller", "lqg:nofile.toml", expect="nofile.toml"),
+        case("loops", "--controller", "lqg", expect="this needs the cascade's gains"),
         case(*sim, "--bogus", expect="unrecognized arguments: --bogus"),
         case(*sim, "--duration", expect="argument --duration: expected one argument"),
         case("animate", "--fps", "0", expect="--fps must be >= 1 and <= 100, got 0"),
@@ -276,8 +283,10 @@ def _option_cases() -> list[Case]:
         case("animate", "--dpi", "5", expect="--dpi must be >= 10 and <= 600"),
         case("animate", "--dpi", "600", expect=("8.7 GB", "at most 1 GB", "--dpi")),
         case("animate", "--duration", "200", expect=("5001 frames", "at most 1 GB")),
-        case("animate", "--frames", "0", expect="--frames must be >= 1 and <= 24"),
-        case("animate", "--frames", "25", expect="--frames must be >= 1 and <= 24"),
+        case("animate", "--filmstrip", "s.png", "--frames", "0",
+             expect="--frames must be >= 1 and <= 24"),
+        case("animate", "--filmstrip", "s.png", "--frames", "25",
+             expect="--frames must be >= 1 and <= 24"),
         case("animate", "--duration", "0.001", expect="--duration must be >= the sample period"),
         case("animate", "--duration", "nan", expect="--duration must be a finite number"),
         case("openloop", "--duration", "-1", expect="--duration must be > 0 s and <= 3600 s"),
@@ -307,11 +316,11 @@ def _option_cases() -> list[Case]:
         case("identify", "motor", expect="the following arguments are required: --csv"),
         case("identify", "fit", "--csv", "motor.csv", expect="invalid choice: 'fit'"),
         case("identify", "motor", "--csv", "motor.csv", "--voltage", "0",
-             expect="--voltage must not be 0 V"),
+             expect="--voltage must be nonzero with |V| <= 10000 V"),
         case("identify", "motor", "--csv", "motor.csv", "--voltage", "nan",
-             expect="--voltage must be >= 0 V and <= 10000 V"),
+             expect="--voltage must be nonzero with |V| <= 10000 V"),
         case("identify", "motor", "--csv", "motor.csv", "--voltage", "1e5",
-             expect="--voltage must be >= 0 V and <= 10000 V"),
+             expect="--voltage must be nonzero with |V| <= 10000 V"),
         case("identify", "motor", "--csv", "motor.csv", "--start", "nan",
              expect="--start must be a finite time"),
         case("identify", "friction", "--csv", "friction.csv", "--start", "2", "--stop", "1",
@@ -463,8 +472,124 @@ def _csv_cases() -> list[Case]:
     return out
 
 
+def _review_cases() -> list[Case]:
+    """A fresh user's mistakes: the command that met them, values that start with '-',
+    the report's files against --figures, options that need another."""
+    motor = ("identify", "motor", "--csv", "motor.csv")
+    return [
+        # unknown arguments are reported by the command they were given to
+        case("simulate", "extra",
+             expect="pendolo simulate: error: unrecognized arguments: extra (see pendolo "
+                    "simulate --help)"),
+        case("tune", "--gains", "x",
+             expect="pendolo tune: error: unrecognized arguments: --gains x (see pendolo tune"),
+        case(*motor, "--bogus",
+             expect="pendolo identify motor: error: unrecognized arguments: --bogus (see "
+                    "pendolo identify motor --help)"),
+        case("identify", "--bogus", "motor", "--csv", "motor.csv",
+             expect="pendolo identify: error: unrecognized arguments: --bogus"),
+        case("--bogus", "model",
+             expect="pendolo: error: unrecognized arguments: --bogus (see pendolo --help)"),
+        # a negative number, -inf or -nan is a value and meets the option's own rule
+        case(*motor, "--stop", "-inf", expect="--stop must be a finite time in s, got -inf"),
+        case("identify", "friction", "--csv", "friction.csv", "--stop=-inf",
+             expect="--stop must be a finite time in s, got -inf"),
+        case("openloop", "--impulse", "-1e3",
+             expect="--impulse must be >= -100 N s and <= 100 N s, got -1000.0"),
+        case("openloop", "--impulse", "-INF", expect="--impulse must be >= -100 N s"),
+        case("simulate", "--duration", "-nan", expect="--duration must be a finite number"),
+        case("simulate", "--noise", "-2.5e-1", expect="--noise must be >= 0 ticks"),
+        case("simulate", "--csv", "-x.csv",
+             expect=("argument --csv: expected one argument",
+                     "write --csv=VALUE for a value that starts with '-'")),
+        case("animate", "-o", expect="write --output=VALUE"),
+        # --figures and the report's own files
+        case("report", "--quick", "-o", "r.html", "--figures", "r.json",
+             expect=("--figures: 'r.json' is the name of the report's JSON sidecar",
+                     "beside the HTML 'r.html'")),
+        case("report", "--quick", "-o", "r.html", "--figures", "r.json/figs",
+             expect="--figures: 'r.json/figs' would be inside 'r.json', the name of the "
+                    "report's JSON sidecar"),
+        case("report", "--quick", "--figures", "out/report.json",
+             expect="'out/report.json' is the name of the report's JSON sidecar"),
+        case("report", "--quick", "-o", "r.html", "--figures", "r.html",
+             expect="'r.html' is the name of the report's HTML file"),
+        # DIR is made, the directory it is in must exist: the rule of -o
+        case("report", "--quick", "-o", "r.html", "--figures", "nodir/sub/figs",
+             expect="--figures: output directory 'nodir/sub' does not exist"),
+        case("report", "--quick", "--figures", "nodir/figs",
+             expect="--figures: output directory 'nodir' does not exist"),
+        # an option of the filmstrip needs --filmstrip
+        case("animate", "--frames", "3",
+             expect="--frames needs --filmstrip F.png, got only --frames 3"),
+        case("animate", "--duration", "1", "--frames", "0", expect="--frames needs --filmstrip"),
+    ]
+
+
+def _fields(rows: list[str], j: int, value: str) -> list[str]:
+    """``rows`` with field ``j`` of each written by ``value`` ({} is the old field)."""
+    out = []
+    for row in rows:
+        cells = row.split(",")
+        cells[j] = value.format(cells[j])
+        out.append(",".join(cells))
+    return out
+
+
+def _identify_limit_cases() -> list[Case]:
+    """Logs no fit can use: numbers out of any sensible range (the first data row of
+    _log is line 3), a cart that never moved, a log too long or a rig too stiff to
+    simulate; and the ranges of --voltage and --known-b."""
+    motor = ("identify", "motor", "--csv", "log.csv")
+    friction = ("identify", "friction", "--csv", "log.csv")
+    rig = ("identify", "rig", "--csv", "log.csv")
+    rig_head = "t,duty,bridge,x_ticks,phi_ticks"
+    long_rows = [f"{0.1 * i:.1f},0.1,{'brake' if i < 3000 else 'coast'},{i},0"
+                 for i in range(6000)]                  # 600 s: 6e5 RK4 steps of 1 ms
+    stiff = "[cartpole]\nM = 0.01\n[motor]\nK = 1\ntau_m = 30\nr = 0.005\nR_a=1\n"
+    flawed = [
+        (motor, _log("t,omega,V_a", [f"{i},1e-300,23" for i in range(1, 4)]),
+         ("line 3, column 'omega': the speed must be >= |V_a| / (20 V s/rad) = 1.15 rad/s",
+          "got '1e-300'")),
+        (motor, _log("t,omega,V_a", [f"{i},100,1e308" for i in range(1, 4)]),
+         ("line 3, column 'V_a': must be within +-10000 V, got '1e308'",)),
+        (motor, _log("t,rev_per_s,V_a", [*MOTOR_ROWS[:7], "7,1e308,23.7", *MOTOR_ROWS[8:]]),
+         ("line 10, column 'rev_per_s': must be within +-1e+06 rev/s, got '1e308'",)),
+        (friction, _log("t,x_ticks,phi_ticks", _fields(FRICTION_ROWS, 1, "{}e300")),
+         ("line 4, column 'x_ticks': must be within +-1e+12 ticks, got '90e300'",)),
+        (friction, _log("t,x_ticks,phi_ticks", [*FRICTION_ROWS[:5], "1e300,0,0",
+                                                *FRICTION_ROWS[6:]]),
+         ("line 8, column 't': must be within +-1e+06 s, got '1e300'",)),
+        (friction, _log("t,x_ticks,phi_ticks", _fields(FRICTION_ROWS, 1, "5")),
+         ("the cart must move in a coast-down", "in all 100 samples")),
+        (rig, _log(rig_head, _fields(RIG_ROWS, 3, "0")),
+         ("column 'x_ticks' must change", "got 0 in all 40 rows: the cart never moved")),
+        (rig, _log(rig_head, _fields(RIG_ROWS, 0, "{}e3")),
+         ("line 4, column 't': the sample interval must be >= 1e-05 s and <= 0.1 s",
+          "got 10 s")),
+        (rig, _log(rig_head, _fields(RIG_ROWS, 3, "{}e300")),
+         ("line 4, column 'x_ticks': must be within +-1e+12 ticks, got '1e300'",)),
+        (rig, _log(rig_head, long_rows),
+         ("the log is too long to fit: it lasts 599.9 s", "599900 for one simulation")),
+    ]
+    out = [case(*argv, files={"log.csv": text}, expect=("log.csv", *words))
+           for argv, text, words in flawed]
+    out += [
+        case("identify", "motor", "--csv", "motor.csv", "--voltage=-1e6",
+             expect="--voltage must be nonzero with |V| <= 10000 V (of the sign of the "
+                    "speeds), got -1000000.0"),
+        case("identify", "rig", "--csv", "rig.csv", "--known-b", "1000",
+             expect="--known-b must be >= 0 N s/m and <= 100 N s/m, got 1000.0"),
+        case("identify", "--params", "stiff2.toml", "demo-log", "rig", "-o", "sr.csv",
+             files={"stiff2.toml": stiff}, expect=("the rig is too stiff", "motor.K")),
+        case("identify", "--params", "stiff2.toml", "rig", "--csv", "rig.csv",
+             files={"stiff2.toml": stiff}, expect=("the rig is too stiff", "at most 1000")),
+    ]
+    return out
+
+
 CASES: list[Case] = [*_param_cases(), *_gain_cases(), *_option_cases(), *_output_cases(),
-                     *_csv_cases()]
+                     *_csv_cases(), *_review_cases(), *_identify_limit_cases()]
 
 
 # ---------------------------------------------------------------- running them

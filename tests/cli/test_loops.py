@@ -72,6 +72,22 @@ def test_scaling_override():
     assert doc["inner_law"]["ki"] == pytest.approx(1.73 / 0.005)
 
 
+def test_the_json_is_the_librarys_document_and_the_reports():
+    # one document, built by pendolo.design: the command and the report print the same
+    from pendolo.controllers.gains import load_gains
+    from pendolo.design.loops import cascade_loops
+    from pendolo.design.nyquist import loop_reports, loops_document
+    from pendolo.io import to_jsonable
+    from pendolo.params import preset
+    from pendolo.report import Context
+    from pendolo.report import results as report_results
+
+    loops = cascade_loops(preset(), load_gains("practical"), discrete=True)
+    doc = json.loads(json.dumps(to_jsonable(loops_document(loops, loop_reports(loops)))))
+    assert run_json("--gains", "practical", "--discrete") == doc
+    assert report_results.loops_doc(Context(preset()), "practical", discrete=True) == doc
+
+
 def test_text_and_plot(tmp_path, capsys):
     png = tmp_path / "nyquist.png"
     assert main(["loops", "--plot", str(png)]) == 0

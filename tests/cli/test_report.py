@@ -9,7 +9,7 @@ import shlex
 import pytest
 
 from pendolo.cli import main
-from pendolo.report import sections as report_sections
+from pendolo.report import registry
 from pendolo.report.sections import commands_section, errata_section
 
 MY_RIG = "[cartpole]\nM = 0.8\nL = 0.3\n"
@@ -147,7 +147,7 @@ def test_a_users_rig_has_no_thesis_columns(my_rig):
 
 
 def test_progress_on_a_terminal_only(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(report_sections, "SECTIONS", [errata_section, commands_section])
+    monkeypatch.setattr(registry, "SECTIONS", [errata_section, commands_section])
     out = tmp_path / "r.html"
     assert main(["report", "-o", str(out)]) == 0
     assert capsys.readouterr().err == ""
@@ -229,7 +229,7 @@ def test_a_users_rig_gets_the_loops_without_thesis_columns(my_rig):
 def test_the_terminal_gets_a_summary(tmp_path, capsys, monkeypatch):
     from pendolo.report.sections import closed_loop_section, nyquist_section, rig_section
 
-    monkeypatch.setattr(report_sections, "SECTIONS",
+    monkeypatch.setattr(registry, "SECTIONS",
                         [rig_section, nyquist_section, closed_loop_section, commands_section])
     out = tmp_path / "r.html"
     assert main(["report", "--quick", "-o", str(out)]) == 0
@@ -242,3 +242,49 @@ def test_the_terminal_gets_a_summary(tmp_path, capsys, monkeypatch):
     rows = {line.split()[0]: line.split() for line in text.splitlines()
             if line.startswith(("  theory", "  practical", "  tuned")) and "|" not in line}
     assert rows["tuned"][1] != "never" and rows["theory"][1:3] == ["never", "never"]
+
+
+@pytest.mark.parametrize(("argv", "words"), [
+    (["-o", "r.html", "--figures", "r.json"],
+     "--figures: 'r.json' is the name of the report's JSON sidecar (beside the HTML 'r.html')"),
+    (["-o", "r.html", "--figures", "./r.json/figs"], "would be inside 'r.json', the name of the "
+                                                    "report's JSON sidecar"),
+    (["--figures", "out/report.json"], "'out/report.json' is the name of the report's JSON"),
+    (["-o", "r.html", "--figures", "r.html"], "'r.html' is the name of the report's HTML file"),
+    (["-o", "r.html", "--figures", "nodir/sub/figs"],
+     "--figures: output directory 'nodir/sub' does not exist"),
+])
+def test_figures_cannot_take_a_reports_name_or_a_missing_parent(argv, words, tmp_path, capsys,
+                                                                monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    built = []
+    monkeypatch.setattr("pendolo.report.build_report", lambda *a, **k: built.append(1))
+    assert main(["report", "--quick", *argv]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1 and words in captured.err
+    assert built == [] and list(tmp_path.iterdir()) == []       # refused before the work
+
+
+def test_figures_in_the_default_out_directory(tmp_path, capsys, monkeypatch):
+    # out/ does not exist yet: the default -o makes it, and --figures out/figs goes in it
+    monkeypatch.setattr(registry, "SECTIONS", [errata_section, commands_section])
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", "--figures", "out/figs"]) == 0
+    assert (tmp_path / "out" / "report.html").is_file() and (tmp_path / "out" / "figs").is_dir()
+    assert "wrote out/report.html" in capsys.readouterr().out
+
+
+def test_the_quick_help_says_what_quick_shortens():
+    from pendolo.cli.report import QUICK_HELP
+    from pendolo.report import ReportOptions
+
+    full, quick = ReportOptions(), ReportOptions.quick()
+    said = [f"open loop {quick.openloop_s:g} s instead of {full.openloop_s:g}",
+            f"closed loop {quick.closedloop_s:g} s instead of {full.closedloop_s:g}",
+            f"{quick.fall_lengths} rod lengths instead of {full.fall_lengths}",
+            f"{quick.dpi} instead of {full.dpi} dpi",
+            f"one sample period instead of {len(full.investigation_sample_times)}"]
+    assert len(quick.investigation_sample_times) == 1
+    for words in said:
+        assert words in QUICK_HELP
+    assert "seconds" not in QUICK_HELP                       # no promise of a time

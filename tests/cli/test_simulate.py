@@ -79,3 +79,19 @@ def test_tuned_gains_keep_the_promise(capsys):
     assert m["x_settle_s"] is not None and m["x_settle_s"] <= 10.0
     assert not [e for e in doc["events"] if e["kind"] in ("limit_switch", "fall", "end_stop")]
     assert doc["final_mode"] == "RUN"
+
+
+def test_event_times_are_rounded_to_the_nanosecond(capsys):
+    from pendolo.sim.trajectory import Event
+
+    # k T_s in floats: 1229 * 0.005 is 6.1450000000000005, 7 * 0.1 is 0.7000000000000001
+    d = Event("end_stop", 1229 * 0.005, "right", t_end=7 * 0.1).as_dict()
+    assert (d["t"], d["t_end"]) == (6.145, 0.7)
+    assert Event("release", 1.0).as_dict()["t_end"] is None
+    assert main(["simulate", "--duration", "10", "--json"]) == 0
+    text = capsys.readouterr().out
+    events = json.loads(text)["events"]
+    times = [e[k] for e in events for k in ("t", "t_end") if e[k] is not None]
+    assert len(times) >= 3
+    for t in times:
+        assert t == round(t, 9) and abs(t / 0.005 - round(t / 0.005)) < 1e-6   # on the grid

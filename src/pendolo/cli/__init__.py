@@ -18,15 +18,16 @@ import argparse
 import importlib
 import os
 import pkgutil
+import re
 import sys
 from collections.abc import Sequence
 from types import ModuleType
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from pendolo import __version__
 from pendolo.errors import InputError, SimulationError
 
-__all__ = ["build_parser", "main"]
+__all__ = ["NEGATIVE_NUMBER", "build_parser", "main", "parse"]
 
 
 def _commands() -> list[ModuleType]:
@@ -35,12 +36,59 @@ def _commands() -> list[ModuleType]:
     return sorted(mods, key=lambda mod: (mod.ORDER, mod.NAME))
 
 
+NEGATIVE_NUMBER = re.compile(r"^-(?:(?:\d+\.?\d*|\.\d+)(?:e[+-]?\d+)?|inf|infinity|nan)$",
+                             re.IGNORECASE)
+"""What an option's value may look like although it starts with ``-``: a number as
+``float()`` reads it (``-1``, ``-.5``, ``-2e-3``, ``-inf``, ``-nan``). argparse's own
+pattern knows only digits, and takes ``--stop -inf`` for two options."""
+
+_EXPECTED_VALUE = re.compile(r"argument (?:\S+/)?(\S+): expected one argument")
+
+UNKNOWN_BY = "_unknown_arguments_of"
+"""The attribute of a parsed namespace that names the command with unknown arguments."""
+
+
 class _Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line: ``PROG: error: MESSAGE (PROG -h)``."""
+    """An argument parser whose errors are one line: ``PROG: error: MESSAGE (PROG -h)``;
+    negative numbers, ``-inf`` and ``-nan`` are values, not options."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER
+
+    def parse_known_args(self, args: Sequence[str] | None = None,  # type: ignore[override]
+                         namespace: argparse.Namespace | None = None
+                         ) -> tuple[argparse.Namespace, list[str]]:
+        """Parse, and note which command met the first unknown arguments (the innermost:
+        a sub-command's parser finishes before the one that called it)."""
+        parsed, unknown = super().parse_known_args(args, namespace)
+        if unknown and not hasattr(parsed, UNKNOWN_BY):
+            setattr(parsed, UNKNOWN_BY, self.prog)
+        return parsed, unknown
 
     def error(self, message: str) -> NoReturn:
-        text = " ".join(message.split())
-        self.exit(2, f"{self.prog}: error: {text} (see {self.prog} --help)\n")
+        _usage_error(self.prog, message)
+
+
+def _usage_error(prog: str, message: str) -> NoReturn:
+    """Exit 2 with one line: ``PROG: error: MESSAGE (see PROG --help)``."""
+    text = " ".join(message.split())
+    missing = _EXPECTED_VALUE.fullmatch(text)
+    if missing:                      # e.g. --csv -x.csv: the value looks like an option
+        text += f"; write {missing.group(1)}=VALUE for a value that starts with '-'"
+    sys.stderr.write(f"{prog}: error: {text} (see {prog} --help)\n")
+    sys.exit(2)
+
+
+def parse(parser: argparse.ArgumentParser, argv: Sequence[str]) -> argparse.Namespace:
+    """``parser.parse_args(argv)``, but unknown arguments are reported by the command they
+    were given to (``pendolo simulate: error: unrecognized arguments: extra (see pendolo
+    simulate --help)``), not by the top-level parser that collects them."""
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:
+        prog = getattr(args, UNKNOWN_BY, parser.prog)
+        _usage_error(prog, f"unrecognized arguments: {' '.join(unknown)}")
+    return args
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -59,7 +107,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "key, its unit and allowed range")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for mod in _commands():
-        p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP, parents=[common])
+        # argparse %-formats a help (``%%`` is ``%``), not a description
+        p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP.replace("%%", "%"),
+                           parents=[common])
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
     return parser
@@ -76,7 +126,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not argv:
         parser.print_help()
         return 0
-    args = parser.parse_args(argv)
+    args = parse(parser, argv)
     try:
         status: int = args._run(args)
     except InputError as exc:

@@ -20,9 +20,29 @@ from pendolo.errors import InputError
 from pendolo.io import OutputPlan, to_jsonable, write_atomic
 from pendolo.params import RigParams, fields_of, load_params_file, preset
 
-__all__ = ["GAINS_METAVAR", "PNG", "Loaded", "add_gains", "add_json", "add_scenario",
-           "check_number", "load", "load_gains_option", "load_info", "outputs", "params_lines",
-           "print_json", "scenario_option", "thesis_gains_note", "to_jsonable", "write_atomic"]
+__all__ = [
+    "CONTROLLER_METAVAR",
+    "GAINS_METAVAR",
+    "PNG",
+    "Chosen",
+    "Loaded",
+    "add_controller",
+    "add_gains",
+    "add_json",
+    "add_scenario",
+    "check_number",
+    "controller_option",
+    "load",
+    "load_gains_option",
+    "load_info",
+    "outputs",
+    "params_lines",
+    "print_json",
+    "scenario_option",
+    "thesis_gains_note",
+    "to_jsonable",
+    "write_atomic",
+]
 
 PNG = (".png",)
 """The suffix of every image output."""
@@ -38,12 +58,73 @@ def add_json(parser: argparse.ArgumentParser | argparse._MutuallyExclusiveGroup)
                         help="print one JSON document instead of text")
 
 
-def add_gains(parser: argparse.ArgumentParser) -> None:
+def add_gains(parser: argparse.ArgumentParser, *, default: str | None = "theory") -> None:
     """Add ``--gains``: a gain preset or a TOML gain file."""
-    parser.add_argument("--gains", default="theory", metavar=GAINS_METAVAR,
-                        help="gain preset or TOML gain file (default: theory, the thesis' "
-                             "printed gains; tuned: the gains of `pendolo tune`, which keep "
-                             "the rod up; docs/tuning.md)")
+    parser.add_argument("--gains", default=default, metavar=GAINS_METAVAR,
+                        help="gain preset or TOML gain file of the cascade (default: theory, "
+                             "the thesis' printed gains; tuned: the gains of `pendolo tune`, "
+                             "which keep the rod up; docs/tuning.md)")
+
+
+CONTROLLER_METAVAR = "cascade[:PRESET|:FILE]|lqg[:FILE]"
+
+
+def add_controller(parser: argparse.ArgumentParser) -> None:
+    """Add ``--controller CTRL`` (a spec string) and ``--gains``, its short form."""
+    parser.add_argument("--controller", default=None, metavar=CONTROLLER_METAVAR,
+                        help="the controller, as a spec: cascade (the thesis' double PID "
+                             "loop with its printed gains), cascade:theory|practical|tuned, "
+                             "cascade:FILE.toml, lqg (the built-in LQG: a Kalman filter and "
+                             "LQR, docs/control.md), lqg:FILE.toml (a design of `pendolo "
+                             "lqr -o`); default cascade:theory")
+    add_gains(parser, default=None)
+
+
+@dataclass(frozen=True)
+class Chosen:
+    """The controller a command runs, as ``--controller`` / ``--gains`` named it."""
+
+    controller: Any
+    """A ready controller (a :class:`~pendolo.controllers.supervisor.Supervisor`)."""
+    spec: str
+    """Its spec string: ``cascade:tuned``, ``lqg``, ... (``--gains X`` is ``cascade:X``)."""
+    gains: Any
+    """The cascade's GainSet, or None for another law."""
+
+
+def controller_option(args: argparse.Namespace, params: Any, *,
+                      scaling: str | None = None) -> Chosen:
+    """Build the controller of ``--controller`` or ``--gains``; errors name the option."""
+    from dataclasses import replace
+
+    from pendolo.controllers.build import build, cascade_gains, parse_spec
+    from pendolo.controllers.gains import build_cascade
+
+    if args.controller is not None and args.gains is not None:
+        raise InputError(f"--gains and --controller: give one (--gains {args.gains} is "
+                         f"--controller cascade:{args.gains}), got both")
+    if args.controller is None:
+        name = "theory" if args.gains is None else args.gains
+        gains = load_gains_option(name)
+        spec = f"cascade:{name}"
+    else:
+        spec = args.controller
+        try:
+            name, _ = parse_spec(spec)
+            gains = cascade_gains(spec) if name == "cascade" else None
+        except InputError as exc:
+            raise InputError(f"--controller: {exc}") from None
+    if scaling is not None:
+        if gains is None:
+            raise InputError(f"--scaling reads the cascade's gains; --controller {spec} has "
+                             "none")
+        gains = replace(gains, scaling=scaling)
+    if gains is not None:
+        return Chosen(build_cascade(gains, params), spec, gains)
+    try:
+        return Chosen(build(spec, params), spec, None)
+    except InputError as exc:
+        raise InputError(f"--controller: {exc}") from None
 
 
 def check_number(option: str, value: float | None, *, lo: float, hi: float, unit: str = "",
@@ -130,16 +211,29 @@ def outputs(args: argparse.Namespace | None = None,
 
 def params_lines(params: RigParams, *, base: str = "thesis",
                  source: str | None = None) -> list[str]:
-    """One line per parameter: key, value, unit, meaning (and where a changed value is from)."""
-    return [f"  {f.section + '.' + f.name:<22} {f.value!r:>10} {f.unit:<10} {f.doc}"
-            for f in fields_of(params, base=base, source=source)]
+    """One line per parameter: key, value, unit, meaning (and where a changed value is from),
+    in columns as wide as their longest entry (at least 22, 10, 10)."""
+    fields = fields_of(params, base=base, source=source)
+    keys = [f"{f.section}.{f.name}" for f in fields]
+    values = [repr(f.value) for f in fields]
+    wk = max(22, *map(len, keys))
+    wv = max(10, *map(len, values))
+    wu = max(10, *(len(f.unit) for f in fields))
+    return [f"  {key:<{wk}} {value:>{wv}} {f.unit:<{wu}} {f.doc}"
+            for key, value, f in zip(keys, values, fields, strict=True)]
 
 
-def thesis_gains_note(gains: str, final_mode: str) -> str | None:
-    """What to say when the thesis' printed gains lose the rod, as they do on this rig."""
-    if gains not in THESIS_GAINS or final_mode != "FAULT":
+def thesis_gains_note(spec: str, final_mode: str) -> str | None:
+    """What to say when the thesis' printed gains lose the rod, as they do on this rig.
+
+    ``spec`` is the controller's spec (``cascade``, ``cascade:theory``, ...) or, as
+    ``--gains`` gives it, a preset name.
+    """
+    name = spec.removeprefix("cascade:") if spec.startswith("cascade:") else (
+        "theory" if spec == "cascade" else spec)
+    if name not in THESIS_GAINS or final_mode != "FAULT":
         return None
-    return (f"the thesis' {gains} gains as printed do not hold the simulated rig "
+    return (f"the thesis' {name} gains as printed do not hold the simulated rig "
             "(docs/tuning.md explains why); --gains tuned keeps the rod up")
 
 

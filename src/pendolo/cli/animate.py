@@ -8,11 +8,11 @@ from typing import Any
 
 from pendolo.cli._common import (
     PNG,
-    add_gains,
+    add_controller,
     add_json,
     add_scenario,
+    controller_option,
     load,
-    load_gains_option,
     outputs,
     print_json,
     scenario_option,
@@ -26,6 +26,8 @@ ORDER = 45
 
 DEFAULT_OUTPUT = Path("out") / "animation.gif"
 MAX_FPS = 100
+FRAMES = 6
+"""Instants in a filmstrip when ``--frames`` is not given."""
 MAX_PIXEL_BYTES = 1e9
 """Largest animation rendered: frames x (8 dpi x 4 dpi) pixels x 3 bytes, 1 GB (a GIF holds
 all its frames in memory until it is written). The default, 10 s at 25 fps and 80 dpi, is
@@ -33,7 +35,7 @@ all its frames in memory until it is written). The default, 10 s at 25 fps and 8
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_gains(parser)
+    add_controller(parser)
     add_scenario(parser)
     parser.add_argument("--duration", type=float, default=10.0, metavar="S",
                         help="simulated time after the release [s], >= T_s (default 10)")
@@ -44,15 +46,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="pixels per inch of the 8 x 4 inch frame, 10 to 600 (default 80: "
                              "640 x 320); frames x pixels x 3 bytes must stay within 1 GB")
     parser.add_argument("-o", "--output", default=None, metavar="F.gif|F.mp4",
-                        help=f"animation file (default {DEFAULT_OUTPUT}, its directory made "
-                             "if missing); .mp4 needs ffmpeg")
+                        help=f"animation file (default {DEFAULT_OUTPUT}: "
+                             f"{DEFAULT_OUTPUT.parent}/ is made if missing; a file you name "
+                             "must be in an existing directory); .mp4 needs ffmpeg")
     parser.add_argument("--filmstrip", metavar="F.png",
-                        help="also draw --frames instants side by side into a PNG file")
-    parser.add_argument("--frames", type=int, default=6, metavar="N",
-                        help="instants in the filmstrip, 1 to 24 (default 6)")
+                        help="also draw --frames instants side by side into a PNG file (its "
+                             "directory must exist)")
+    parser.add_argument("--frames", type=int, default=None, metavar="N",
+                        help=f"instants in the filmstrip, 1 to 24 (default {FRAMES}); needs "
+                             "--filmstrip")
     parser.add_argument("--filmstrip-span", metavar="T0:T1",
                         help="times [s] of the filmstrip's first and last instants (default: "
-                             "where the motion is, from the release to the fall or settling)")
+                             "where the motion is, from the release to the fall or settling); "
+                             "needs --filmstrip")
     add_json(parser)
 
 
@@ -62,14 +68,16 @@ def _check(args: argparse.Namespace) -> None:
         raise InputError(f"--fps must be >= 1 and <= {MAX_FPS}, got {args.fps!r}")
     if not 10 <= args.dpi <= 600:
         raise InputError(f"--dpi must be >= 10 and <= 600, got {args.dpi!r}")
+    for option, value in (("--frames", args.frames), ("--filmstrip-span", args.filmstrip_span)):
+        if value is not None and args.filmstrip is None:
+            raise InputError(f"{option} needs --filmstrip F.png, got only {option} {value!r}")
+    if args.frames is None:
+        args.frames = FRAMES
     if not 1 <= args.frames <= 24:
         raise InputError(f"--frames must be >= 1 and <= 24, got {args.frames!r}")
     if args.filmstrip_span is not None:
         from pendolo.viz.animation import parse_span
 
-        if args.filmstrip is None:
-            raise InputError(f"--filmstrip-span needs --filmstrip F.png, got only "
-                             f"--filmstrip-span {args.filmstrip_span!r}")
         parse_span(args.filmstrip_span, "--filmstrip-span")
 
 
@@ -103,13 +111,13 @@ def run(args: argparse.Namespace) -> int:
     params = load(args)
     _check(args)
     from pendolo.sim import simulate
-    from pendolo.sim.engine import check_run
+    from pendolo.sim.limits import check_run
     from pendolo.viz.animation import check_animation_path, save_animation
 
     check_run(T_s=params.timing.T_s, duration=args.duration, names={"duration": "--duration"})
     _check_size(args)
     scenario_option(args.scenario)
-    gains = load_gains_option(args.gains)
+    chosen = controller_option(args, params)
     plan = outputs(args)
     output = plan.file("-o", args.output, suffixes=(".gif", ".mp4"), default=DEFAULT_OUTPUT)
     assert output is not None
@@ -118,8 +126,9 @@ def run(args: argparse.Namespace) -> int:
     except InputError as exc:
         raise InputError(f"-o: {exc}") from None
     strip = plan.file("--filmstrip", args.filmstrip, suffixes=PNG)
-    traj = simulate(params, gains=gains, scenario=args.scenario, duration=args.duration)
-    traj.meta["gains"] = args.gains
+    traj = simulate(params, controller=chosen.controller, scenario=args.scenario,
+                    duration=args.duration)
+    traj.meta["controller"] = chosen.spec
     results: list[Any] = []
 
     def animate(tmp: Path) -> None:
@@ -133,10 +142,10 @@ def run(args: argparse.Namespace) -> int:
     plan.commit()
     result = results[0]
     size = output.stat().st_size
-    note = thesis_gains_note(args.gains, traj.meta["final_mode"])
+    note = thesis_gains_note(chosen.spec, traj.meta["final_mode"])
     doc: dict[str, Any] = {"animation": {**result.as_dict(), "path": str(output),
                                          "size_bytes": size},
-                           "scenario": traj.meta["scenario"], "gains": args.gains,
+                           "scenario": traj.meta["scenario"], "controller": chosen.spec,
                            "final_mode": traj.meta["final_mode"],
                            "metrics": traj.metrics().as_dict()}
     if strip is not None:

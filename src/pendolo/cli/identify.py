@@ -9,8 +9,10 @@ loaded and checked before the CSV is read. docs/identification.md explains the m
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
+from collections.abc import Iterator
 from typing import Any
 
 from pendolo.cli._common import PNG, add_json, load_info, outputs, print_json
@@ -22,8 +24,9 @@ HELP = "identify K, the cart's friction b, and R_a, b, V_max from logged runs (C
 ORDER = 60
 
 KINDS = ("motor", "friction", "rig")
-MAX_VOLTAGE = 1e4
-MAX_NOISE = 100.0
+MAX_VOLTAGE = 1e4                       # V: a log's V_a too (pendolo.identify.logs, not
+MAX_NOISE = 100.0                       # imported here: it would load numpy for every command)
+MAX_KNOWN_B = 100.0                     # N s/m: the range of cartpole.b
 MAX_SEED = 2**32
 
 
@@ -54,7 +57,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                                    "V_a [V] unless --voltage is given.")
     _csv_option(p)
     p.add_argument("--voltage", type=float, metavar="V",
-                   help="armature voltage of every sample [V], when the log has no V_a")
+                   help=f"armature voltage of every sample [V], when the log has no V_a: "
+                        f"nonzero, |V| <= {MAX_VOLTAGE:g}, of the sign of the speeds")
     _window_options(p, "e.g. after the spin-up")
     _params_option(p)
     add_json(p)
@@ -76,8 +80,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                                    "phi_ticks, bridge (brake or coast).")
     _csv_option(p)
     p.add_argument("--known-b", type=float, metavar="B",
-                   help="cart friction b [N s/m] known (identify friction): fit R_a, V_max "
-                        "only; needed when the log has no coast rows")
+                   help=f"cart friction b [N s/m], 0 to {MAX_KNOWN_B:g}, known (identify "
+                        "friction): fit R_a, V_max only; needed when the log has no coast "
+                        "rows")
     p.add_argument("--fit", metavar="LIST", default=None,
                    help="what to fit, comma-separated from R_a, b, V_max, F_c (dry friction), "
                         "v_c, dead_band, offset (the counts' zeros; left out, the mean over "
@@ -99,7 +104,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help=f"encoder edge jitter [ticks] for friction and rig logs, 0 to "
                         f"{MAX_NOISE:g} (default 0)")
     _params_option(p)
-    add_json(p)
+    p.add_argument("--json", action="store_true",
+                   help="with -o: print one JSON document on the written log instead of "
+                        "text (without -o the CSV itself goes to standard output)")
 
 
 def _finite(name: str, value: float | None, *, lo: float, hi: float, unit: str) -> None:
@@ -118,11 +125,12 @@ def _check(args: argparse.Namespace) -> None:
             raise InputError(f"--start must be < --stop, got {args.start!r} and "
                              f"{args.stop!r}")
     if args.method == "motor" and args.voltage is not None:
-        _finite("--voltage", abs(args.voltage), lo=0.0, hi=MAX_VOLTAGE, unit="V")
-        if args.voltage == 0.0:
-            raise InputError("--voltage must not be 0 V, got 0.0")
+        V = args.voltage
+        if not (math.isfinite(V) and 0.0 < abs(V) <= MAX_VOLTAGE):
+            raise InputError(f"--voltage must be nonzero with |V| <= {MAX_VOLTAGE:g} V (of "
+                             f"the sign of the speeds), got {V!r}")
     if args.method == "rig":
-        _finite("--known-b", args.known_b, lo=0.0, hi=100.0, unit="N s/m")
+        _finite("--known-b", args.known_b, lo=0.0, hi=MAX_KNOWN_B, unit="N s/m")
         if args.fit is not None:
             from pendolo.identify.rig import parse_fit
 
@@ -184,11 +192,17 @@ def format_rig(s: dict[str, Any]) -> str:
         f"Rig fit to {s['n_samples']} samples ({s['n_coast']} coasting), {s['params']}: "
         f"{s['csv']}",
     ]
+    rows = []
     for name, e in (*s["estimates"].items(), *s["derived"].items()):
         start = f"  (start {s['start'][name]:g})" if name in s["start"] else ""
-        label = {"damping": "b + D_emf", "gain": "G"}.get(name, name)
-        lines.append(f"  {label:<10} {e['value']:<10.6g} {e['unit']:<6} +- {e['se']:<9.2g}"
-                     f" 95 % [{e['ci95'][0]:.6g}, {e['ci95'][1]:.6g}]{start}")
+        known = math.isfinite(e["se"])
+        rows.append(({"damping": "b + D_emf", "gain": "G"}.get(name, name),
+                     f"{e['value']:.6g}", e["unit"], f"+- {e['se']:.2g}" if known else "+- ?",
+                     (f"95 % [{e['ci95'][0]:.6g}, {e['ci95'][1]:.6g}]" if known
+                      else "not determined by the log") + start))
+    widths = [max(len(row[i]) for row in rows) for i in range(4)]
+    lines += ["  " + " ".join(f"{cell:<{w}}" for cell, w in zip(row, widths, strict=False))
+              + " " + row[4] for row in rows]
     res = s["residual_rms_ticks"]
     lines.append(f"  residual RMS: x {res['x']:.3g} ticks, phi {res['phi']:.3g} ticks "
                  f"({s['n_residuals']} residuals, {s['dof']} degrees of freedom, "
@@ -208,19 +222,30 @@ def format_rig(s: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+@contextlib.contextmanager
+def _about(csv: str) -> Iterator[None]:
+    """Name the log in a fit's refusal (the fits of arrays do not know the file)."""
+    try:
+        yield
+    except InputError as exc:
+        raise InputError(f"{csv}: {exc}") from None
+
+
 def _fit(args: argparse.Namespace, params: Any) -> tuple[dict[str, Any], Any]:
     from pendolo import identify as idf
 
     if args.method == "motor":
         log = idf.read_speed_log(args.csv, voltage=args.voltage, start=args.start,
                                  stop=args.stop)
-        fit: Any = idf.motor_constant(log.omega, log.V_a, R_a=params.motor.R_a,
-                                      beta=params.motor.beta)
+        with _about(args.csv):
+            fit: Any = idf.motor_constant(log.omega, log.V_a, R_a=params.motor.R_a,
+                                          beta=params.motor.beta)
         summary = fit.summary()
         summary["voltage_from"] = "column V_a" if log.voltage_column else "--voltage"
     elif args.method == "friction":
         coast = idf.read_coast_log(args.csv, params.sensors, start=args.start, stop=args.stop)
-        fit = idf.coast_down(coast.t, coast.x, params, theta=coast.theta)
+        with _about(args.csv):
+            fit = idf.coast_down(coast.t, coast.x, params, theta=coast.theta)
         summary = fit.summary()
     else:
         fit = idf.fit_rig(idf.read_rig_log(args.csv), params, known_b=args.known_b,

@@ -7,7 +7,7 @@ from typing import Any
 
 from pendolo.cli._common import (
     PNG,
-    add_gains,
+    add_controller,
     add_json,
     check_number,
     load,
@@ -15,6 +15,7 @@ from pendolo.cli._common import (
     outputs,
     print_json,
 )
+from pendolo.errors import InputError
 from pendolo.params import T_S_MAX, T_S_MIN
 
 NAME = "loops"
@@ -25,7 +26,7 @@ SCALINGS = ("continuous", "per-sample", "berk")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    add_gains(parser)
+    add_controller(parser)
     parser.add_argument("--scaling", choices=SCALINGS, default=None,
                         help="override the gain set's reading of Ki and Kd (docs/tuning.md)")
     parser.add_argument("--discrete", action="store_true",
@@ -41,9 +42,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _gains(args: argparse.Namespace) -> Any:
+    """The cascade's gains of ``--controller cascade[:...]`` or ``--gains``."""
     from dataclasses import replace
 
-    gains = load_gains_option(args.gains)
+    from pendolo.controllers.build import cascade_gains
+
+    if args.controller is not None and args.gains is not None:
+        raise InputError(f"--gains and --controller: give one (--gains {args.gains} is "
+                         f"--controller cascade:{args.gains}), got both")
+    if args.controller is None:
+        gains = load_gains_option("theory" if args.gains is None else args.gains)
+    else:
+        try:
+            gains = cascade_gains(args.controller)
+        except InputError as exc:
+            raise InputError(f"--controller: {exc}; the loops are the cascade's (an LQG "
+                             f"design's margins: pendolo lqr)") from None
     return replace(gains, scaling=args.scaling) if args.scaling else gains
 
 
@@ -132,22 +146,6 @@ def format_text(loops: Any, reports: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
-def document(loops: Any, reports: dict[str, Any]) -> dict[str, Any]:
-    """The JSON document: reading, verdicts, the cascade's poles."""
-    doc: dict[str, Any] = {
-        "gains": loops.gains.to_dict(), "scaling": loops.gains.scaling,
-        "discrete": loops.discrete, "T_s": loops.T_s,
-        "inner_law": loops.inner_law.as_dict(), "outer_law": loops.outer_law.as_dict(),
-        "L_Phi": loops.plant_phi.describe(), "L_X": loops.x_from_phi_setpoint.describe(),
-    }
-    for key, rep in reports.items():
-        doc[key] = rep.as_dict()
-    doc["cascade"] = {"closed_loop_poles": list(loops.cascade_poles),
-                      "stable": loops.cascade_stable}
-    doc["inner_all_poles"] = list(loops.inner_all_poles)
-    return doc
-
-
 def run(args: argparse.Namespace) -> int:
     params = load(args)
     check_number("--ts", args.ts, lo=T_S_MIN, hi=T_S_MAX, unit="s")
@@ -155,7 +153,7 @@ def run(args: argparse.Namespace) -> int:
     plan = outputs(args)
     plot = plan.file("--plot", args.plot, suffixes=PNG)
     from pendolo.design.loops import cascade_loops
-    from pendolo.design.nyquist import loop_reports
+    from pendolo.design.nyquist import loop_reports, loops_document
 
     loops = cascade_loops(params, gains, discrete=args.discrete, T_s=args.ts)
     reports = loop_reports(loops)
@@ -164,12 +162,13 @@ def run(args: argparse.Namespace) -> int:
         from pendolo.viz.plots import figure_png
 
         kind = "discrete" if loops.discrete else "continuous"
-        fig, _ = plot_loops(reports, suptitle=f"Nyquist, gains {args.gains}, scaling "
+        name = args.controller or f"cascade:{args.gains or 'theory'}"  # for the title
+        fig, _ = plot_loops(reports, suptitle=f"Nyquist, {name}, scaling "
                                               f"{gains.scaling}, {kind}")
         plan.add(plot, figure_png(fig))
         plan.commit()
     if args.json:
-        print_json(document(loops, reports))
+        print_json(loops_document(loops, reports))
         return 0
     print(format_text(loops, reports))
     if args.plot:

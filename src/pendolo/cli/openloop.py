@@ -27,7 +27,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="H-bridge at duty 0: brake (armature shorted, the thesis' "
                              "model; default) or coast (bridge disabled)")
     parser.add_argument("--no-end-stops", dest="end_stops", action="store_false",
-                        help="let the cart run past the rail ends")
+                        help="let the cart run past the rail ends (the JSON says "
+                             "end_stops: false)")
     parser.add_argument("--plot", metavar="F.png",
                         help="draw phi and x against time into a PNG file")
     add_json(parser)
@@ -44,9 +45,19 @@ def _check(args: argparse.Namespace) -> None:
                          f"{MAX_IMPULSE:g} N s, got {j!r}")
 
 
+def _stops_text(summary: dict[str, Any], x_stop: float) -> str:
+    """What the largest |x| means: the end stops reached or not, or off (``--no-end-stops``)."""
+    ends = f"+-{100 * x_stop:g} cm"
+    if summary["end_stops"]:
+        return f"end stops at {ends}: {'reached' if summary['end_stop_hit'] else 'not reached'}"
+    if summary["max_abs_x_m"] > x_stop:
+        return f"end stops off: the cart ran past the rail's ends at {ends}"
+    return f"end stops off; the rail's ends are at {ends}"
+
+
 def format_text(summary: dict[str, Any], x_stop: float) -> str:
-    """The summary as the text the command prints."""
-    reached = "reached" if summary["end_stop_hit"] else "not reached"
+    """The summary (:meth:`pendolo.experiments.OpenLoopResult.summary`) as the text the
+    command prints."""
     lines = [
         f"Open-loop tap (thesis ch. 12), {summary['params']}: {summary['impulse_Ns']:g} N s "
         f"at the cart, duty 0, {summary['bridge']} bridge, {summary['duration_s']:g} s",
@@ -57,7 +68,7 @@ def format_text(summary: dict[str, Any], x_stop: float) -> str:
         "(half peak-to-peak, last 10 % of the run)",
         f"  cart displacement         {100 * summary['cart_displacement_m']:.3f} cm",
         f"  largest |x|               {100 * summary['max_abs_x_m']:.3f} cm "
-        f"(end stops at +-{100 * x_stop:g} cm: {reached})",
+        f"({_stops_text(summary, x_stop)})",
     ]
     return "\n".join(lines)
 

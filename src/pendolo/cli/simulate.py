@@ -3,21 +3,21 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from dataclasses import replace
 
 from pendolo.cli._common import (
     PNG,
-    add_gains,
+    add_controller,
     add_json,
     add_scenario,
+    controller_option,
     load,
-    load_gains_option,
     outputs,
     print_json,
     scenario_option,
     thesis_gains_note,
 )
-from pendolo.params import T_S_MAX, T_S_MIN
+from pendolo.params import T_S_MAX, T_S_MIN, TimingParams
 
 NAME = "simulate"
 HELP = "run the controller in the loop with the rig (sampled data, quantised encoders)"
@@ -28,11 +28,10 @@ SIM_NAMES = {"T_s": "--ts", "duration": "--duration", "seed": "--seed", "noise":
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--controller", choices=["cascade"], default="cascade",
-                        help="the controller: the thesis' double PID loop (default)")
-    add_gains(parser)
+    add_controller(parser)
     parser.add_argument("--scaling", choices=SCALINGS, default=None,
-                        help="override the gain set's reading of Ki and Kd (see docs)")
+                        help="override the cascade's reading of Ki and Kd "
+                             "(docs/controllers.md)")
     add_scenario(parser)
     parser.add_argument("--duration", type=float, default=10.0, metavar="S",
                         help="simulated time after the release [s], >= T_s and at most 2e6 "
@@ -55,29 +54,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plot", metavar="F.png", help="draw phi, x, setpoint and duty")
 
 
-def _gains(args: argparse.Namespace) -> Any:
-    from dataclasses import replace
-
-    gains = load_gains_option(args.gains)
-    return replace(gains, scaling=args.scaling) if args.scaling else gains
-
-
 def run(args: argparse.Namespace) -> int:
     params = load(args)
     from pendolo.sim import simulate
-    from pendolo.sim.engine import check_run
+    from pendolo.sim.limits import check_run
 
     check_run(T_s=params.timing.T_s if args.ts is None else args.ts, duration=args.duration,
               seed=args.seed, noise=args.noise, names=SIM_NAMES)
     scenario_option(args.scenario)
-    gains = _gains(args)
+    if args.ts is not None:
+        params = replace(params, timing=TimingParams(T_s=args.ts))
+    chosen = controller_option(args, params, scaling=args.scaling)
     plan = outputs(args)
     csv = plan.file("--csv", args.csv, suffixes=(".csv",))
     png = plan.file("--plot", args.plot, suffixes=PNG)
-    traj = simulate(params, gains=gains, scenario=args.scenario, duration=args.duration,
-                    T_s=args.ts, noise=args.noise, delay=args.delay,
+    traj = simulate(params, controller=chosen.controller, scenario=args.scenario,
+                    duration=args.duration, noise=args.noise, delay=args.delay,
                     ideal_sensing=args.ideal_sensing, seed=args.seed)
-    traj.meta["gains"] = args.gains + (f" ({args.scaling})" if args.scaling else "")
+    label = chosen.spec + (f" ({args.scaling})" if args.scaling else "")
+    traj.meta["controller"] = label
     if csv is not None:
         plan.add(csv, traj.to_csv())
     if png is not None:
@@ -86,11 +81,13 @@ def run(args: argparse.Namespace) -> int:
         fig, _ = plot_trajectory(traj)
         plan.add(png, figure_png(fig))
     written = plan.commit()
-    note = thesis_gains_note(args.gains, traj.meta["final_mode"])
+    note = thesis_gains_note(chosen.spec, traj.meta["final_mode"])
     doc = {"metrics": traj.metrics().as_dict(),
            "events": [e.as_dict() for e in traj.events],
-           "final_mode": traj.meta["final_mode"], "fault_reason": traj.meta["fault_reason"],
-           "gains": gains.to_dict(), "scenario": traj.meta["scenario"], "T_s": traj.meta["T_s"],
+           "final_mode": traj.meta["final_mode"], "fault": traj.meta["fault"],
+           "fault_reason": traj.meta["fault_reason"], "controller": label,
+           "gains": None if chosen.gains is None else chosen.gains.to_dict(),
+           "scenario": traj.meta["scenario"], "T_s": traj.meta["T_s"],
            "duration_s": traj.meta["duration"], "release_t": traj.disturbance_t}
     if note:
         doc["note"] = note
@@ -102,13 +99,17 @@ def run(args: argparse.Namespace) -> int:
     def sec(v: float | None) -> str:
         return "never" if v is None else f"{v:.3f} s"
 
-    print(f"Scenario {doc['scenario']}, gains {args.gains} "
-          f"(scaling {gains.scaling}), T_s = {1e3 * doc['T_s']:g} ms, {doc['duration_s']:g} s")
+    how = f" (scaling {chosen.gains.scaling})" if chosen.gains is not None else ""
+    print(f"Scenario {doc['scenario']}, controller {chosen.spec}{how}, "
+          f"T_s = {1e3 * doc['T_s']:g} ms, {doc['duration_s']:g} s")
     print(f"  phi settles into +-0.5 deg:  {sec(m['phi_settle_s'])}")
     print(f"  x settles into +-5 mm:       {sec(m['x_settle_s'])}")
     print(f"  peak |phi| {m['peak_phi_deg']:.2f} deg, peak |x| {100 * m['peak_x_m']:.2f} cm, "
           f"peak |duty| {m['peak_duty']:.3f}, RMS duty {m['rms_duty']:.3f}, "
           f"saturated {m['time_saturated_s']:.3f} s")
+    if m["duty_rms_steady"] is not None:
+        print(f"  from 3 s after the disturbance: RMS duty {m['duty_rms_steady']:.3f}, "
+              f"{m['duty_reversals_per_s']:.1f} sign changes of the duty per second")
     print(f"  final mode {doc['final_mode']}"
           + (f": {doc['fault_reason']}" if doc["fault_reason"] else ""))
     notable = [e for e in traj.events if e.kind != "saturation"]
