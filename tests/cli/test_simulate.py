@@ -95,3 +95,24 @@ def test_event_times_are_rounded_to_the_nanosecond(capsys):
     assert len(times) >= 3
     for t in times:
         assert t == round(t, 9) and abs(t / 0.005 - round(t / 0.005)) < 1e-6   # on the grid
+
+
+def test_a_controller_spec_is_the_same_run_as_its_gains(capsys):
+    # --gains NAME is the short form of --controller cascade:NAME: the same document
+    assert main(["simulate", "--controller", "cascade:tuned", "--json"]) == 0
+    spec = capsys.readouterr().out
+    assert main(["simulate", "--gains", "tuned", "--json"]) == 0
+    assert capsys.readouterr().out == spec
+    assert json.loads(spec)["controller"] == "cascade:tuned"
+
+
+def test_the_lqg_runs_from_the_command_line(capsys):
+    # docs/control.md: the built-in LQG after the tap on the thesis rig
+    assert main(["simulate", "--controller", "lqg", "--scenario", "tap", "--duration", "10",
+                 "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    m = doc["metrics"]
+    assert m["phi_settle_s"] <= 0.5 and m["x_settle_s"] <= 1.0
+    assert m["duty_rms_steady"] <= 0.02
+    assert not [e for e in doc["events"] if e["kind"] in ("limit_switch", "fall", "end_stop")]
+    assert doc["gains"] is None and doc["final_mode"] == "RUN"

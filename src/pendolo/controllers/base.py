@@ -45,6 +45,8 @@ class Measurement:
     ticks/rev on the rod; 39540 ticks over the 0.39 m rail; thesis ch. 9).
     """
 
+    __slots__ = ("left_switch", "phi_ticks", "reset", "right_switch", "start", "x_ticks")
+
     def __init__(self, x_ticks=0, phi_ticks=0, left_switch=False, right_switch=False,
                  start=False, reset=False):
         self.x_ticks = x_ticks

@@ -112,8 +112,7 @@ class CascadeLaw(Law):
         """Cart ticks -> rod setpoint ticks (outer loop), rod ticks -> duty (inner loop)."""
         phi_setpoint = self.pid_x.update(x)
         self.telemetry["phi_setpoint_ticks"] = phi_setpoint
-        self.pid_phi.set_setpoint(phi_setpoint)
-        return self.pid_phi.update(phi)
+        return self.pid_phi.update(phi, phi_setpoint)
 
     def __repr__(self):
         return "CascadeLaw(pid_phi=%r, pid_x=%r)" % (self.pid_phi, self.pid_x)
@@ -127,39 +126,12 @@ class CascadeController(Supervisor):
 
     Parameters
     ----------
-    kp_phi, ki_phi, kd_phi : float
-        Gains of the rod's loop PID_Phi (ticks in, duty out): the thesis' ROTKP, ROTKI,
-        ROTKD. Units as :class:`~pendolo.controllers.pid.PID` gives them for ``scaling``.
-    kp_x, ki_x, kd_x : float
-        Gains of the cart's loop PID_X (ticks in, rod setpoint ticks out): LINKP, LINKI,
-        LINKD; negative (module docstring).
-    T_s : float
-        Sample period [s] (the thesis' TCAMP).
-    scaling : {"continuous", "per-sample", "berk"}, keyword-only
-        How the gains relate to ``T_s``, for both PIDs. With ``"berk"`` the input spans are
-        the rail (``+-rail_ticks/2``) and a half turn (``+-ticks_per_rev/2``) and the bias is
-        0, the centre of the symmetric output ranges.
-    phi_setpoint_limit_ticks : float, keyword-only
-        Clamp of PID_X's output, the rod's setpoint [ticks]; 100 in the thesis (ch. 15).
-    duty_limit : float, keyword-only
-        Clamp of PID_Phi's output, the duty; in (0, 1], default 1.
-    ticks_per_rev : int, keyword-only
-        Rod encoder ticks per revolution (2000).
-    rail_ticks : int, keyword-only
-        Cart encoder ticks over the rail (39540).
-    fall_limit_deg : float, keyword-only
-        |phi| beyond which the rod counts as fallen [degrees], in (0, 180]; default 30
-        (167 ticks at 2000 ticks/rev).
-    stall_duty : float, keyword-only
-        |duty| at or above which a cart that does not move counts as stalled; default 0.6.
-    stall_samples : int, keyword-only
-        Consecutive samples of unchanged cart count at ``|duty| >= stall_duty`` that make a
-        stall; default 40 (0.2 s at 5 ms).
-    calibration_samples : int, keyword-only
-        Samples spent in CALIBRATE (duty 0) before the zero is taken; default 1.
-    tau_f_phi, tau_f_x : float or None, keyword-only
-        Time constants [s] of the derivative filters of PID_Phi and PID_X (the PID's
-        ``tau_f``); ``None`` or 0 (default): the thesis' unfiltered derivative.
+    kp_phi, ki_phi, kd_phi, kp_x, ki_x, kd_x, T_s
+        As :class:`CascadeLaw`, with its keyword-only ``scaling``,
+        ``phi_setpoint_limit_ticks``, ``duty_limit``, ``ticks_per_rev``, ``rail_ticks``,
+        ``tau_f_phi`` and ``tau_f_x``.
+    fall_limit_deg, stall_duty, stall_samples, calibration_samples : keyword-only
+        As :class:`~pendolo.controllers.supervisor.Supervisor`.
 
     Attributes
     ----------

@@ -325,8 +325,11 @@ class PID:
             self._output = self._compute_thesis()
         return self._output
 
-    def update(self, pv):
-        """Set the process value ``pv`` and compute: one sample. Returns the output."""
+    def update(self, pv, setpoint=None):
+        """Set the process value ``pv`` (and the setpoint, if given) and compute: one
+        sample. Returns the output."""
+        if setpoint is not None:
+            self._setpoint = _number("setpoint", setpoint)   # set_setpoint(setpoint)
         self._pv = _number("process value", pv)              # set_process_value(pv)
         return self.compute()
 

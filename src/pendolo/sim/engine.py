@@ -95,19 +95,26 @@ class _Recorder:
         self.fault: str | None = None
         self.stop: str | None = None              # end stop hit since the last sample
         self.flags: tuple[int, ...] = (0,) * len(SPANS)
+        self._quiet: int | None = 0               # see observe()
         self._last: dict[int, int] = {}           # span -> index of its last event
 
     def observe(self, t: float, left: bool, right: bool, mode: str, fault: str | None,
                 detail: str | None, duty: float) -> None:
         """Record what changed at this sample: end stops, switches, mode, saturation."""
-        stop, self.stop = self.stop, None
+        stop = self.stop
         sat = 1 if duty >= SATURATION else -1 if duty <= -SATURATION else 0
+        if (stop is None and not left and not right and sat == self._quiet
+                and mode == self.mode and fault is self.fault):
+            return                                 # most samples: nothing changed
+        self.stop = None
         flags = (stop == "left", stop == "right", left, right, sat)
         if flags != self.flags:
             for i, (now, before) in enumerate(zip(flags, self.flags, strict=True)):
                 if now != before:
                     self._span(i, t, bool(now), sat if i == 4 else 0)
             self.flags = flags
+            # the saturation of a sample with no contact, the rest unchanged: the quick path
+            self._quiet = sat if not any(flags[:4]) else None
         if mode != self.mode:
             self.event("mode", t, f"{self.mode} -> {mode}")
             if fault is not None and self.fault is None:

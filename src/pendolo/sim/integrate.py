@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pendolo.params import RigParams
+from pendolo.physics.layout import STATE_SIZE
 from pendolo.physics.rig import MAX_SUBSTEPS, check_simulable, rig_dynamics, stable_step
 
 __all__ = ["INTEGRATORS", "MAX_SUBSTEPS", "CompiledRigStepper", "RigStepper", "ScipyRigStepper",
@@ -64,7 +65,8 @@ class RigStepper:
 
     def fast(self, state: Array, duty: float, disturbance: float) -> Array:
         """:meth:`advance` with floats already given: a simulator's per-sample path (the
-        compiled stepper binds its kernel and constants to it once)."""
+        compiled stepper binds its kernel and constants to it once, and writes into two
+        buffers in turn: keep a copy of a result that must outlive the next call)."""
         return self.advance(state, duty, disturbance)
 
     def advance(self, state: Array, duty: float, disturbance: float = 0.0) -> Array:
@@ -96,10 +98,19 @@ class CompiledRigStepper(RigStepper):
         self._c = constants(params, bridge=bridge)
         self._kernel = advance
         h, n, c = self.h, self.substeps, self._c
+        from pendolo.sim.kernel import advance_into
+
+        # two buffers taken in turn: the result of a call is overwritten two calls later
+        first, second = np.empty(STATE_SIZE), np.empty(STATE_SIZE)
 
         def fast(state: Array, duty: float, disturbance: float) -> Array:
-            out: Array = advance(state, duty, disturbance, h, n, c)
-            return out
+            if state.shape[0] != STATE_SIZE:
+                out: Array = advance(state, duty, disturbance, h, n, c)
+                return out
+            into = second if state is first else first
+            if not advance_into(state, into, duty, disturbance, h, n, c):
+                raise FloatingPointError("non-finite rig state")
+            return into
 
         self.fast = fast                                  # type: ignore[method-assign]
 

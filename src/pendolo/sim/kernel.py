@@ -29,7 +29,7 @@ from pendolo.physics import rig as _rig
 from pendolo.physics.layout import RC, RS, STATE_SIZE, pack
 from pendolo.physics.rig import rig_derivative_of
 
-__all__ = ["COMPILED", "CORES", "advance", "constants", "rk4_step"]
+__all__ = ["COMPILED", "CORES", "advance", "advance_into", "constants", "rk4_step"]
 
 
 def constants(params: Any, *, bridge: str = "brake") -> Any:
@@ -91,6 +91,23 @@ def _advance(y: Any, duty: float, F_ext: float, h: float, n: int, c: Any) -> Any
     return out
 
 
+def _advance_into(y: Any, out: Any, duty: float, F_ext: float, h: float, n: int,
+                  c: Any) -> bool:
+    """:func:`_advance` writing the result into ``out`` (5 entries) instead of a new array.
+
+    ``y`` must have 5 entries. Returns False, leaving ``out`` undefined, when the result
+    is not finite. Nothing is allocated: the simulator's per-sample path.
+    """
+    s = (y[RS.x], y[RS.x_dot], y[RS.theta], y[RS.theta_dot], y[RS.i_a])
+    for _ in range(n):
+        s = rk4_step(s, duty, F_ext, h, c)
+    for i in range(STATE_SIZE):
+        if not np.isfinite(s[i]):
+            return False
+        out[i] = s[i]
+    return True
+
+
 CORES = (
     _params.q_of,
     _cartpole.accelerations_of,
@@ -137,8 +154,10 @@ try:
 except ImportError:  # pragma: no cover - numba is a dependency; this keeps a fallback
     COMPILED = False
     advance = _advance
+    advance_into = _advance_into
 else:
     for _core in (*CORES, *_PARTS):
         register_jitable(_core)
     COMPILED = True
     advance = numba.njit(cache=True)(_cache_safe(_advance))
+    advance_into = numba.njit(cache=True)(_cache_safe(_advance_into))

@@ -58,7 +58,7 @@ class StepInfo(NamedTuple):
     """The time of the new sample [s]."""
     state: Array
     """The rig's state at ``t``: ``[x, x_dot, theta, theta_dot, i_a]`` [SI] (``i_a`` a
-    placeholder 0 when ``L_a = 0``, docs/model.md); do not modify."""
+    placeholder 0 when ``L_a = 0``, docs/model.md); a copy, yours to keep."""
     events: list[Event]
     """What happened during the period just simulated: ``release`` (the hand let go, at
     the period's start), ``end_stop`` (the cart hit a stop: at the period's end)."""
@@ -175,6 +175,7 @@ class SampledRig:
         self._pulse_end = -math.inf
         self._applied = 0.0
         self._start = self._reset = False
+        self._quiet = False                  # True once started with no button pending
         self._idle_s = self.scenario.idle_s
         return self._measure(None)
 
@@ -187,6 +188,7 @@ class SampledRig:
         """Press START and/or RESET: the next measurement carries them."""
         self._start = self._start or start
         self._reset = self._reset or reset
+        self._quiet = False
 
     def tap(self, impulse: float) -> None:
         """An impulse [N s] on the cart now, as a finger's tap (thesis ch. 12)."""
@@ -205,7 +207,7 @@ class SampledRig:
             When the state becomes non-finite; the message says when and from where.
         """
         m, events = self.advance(duty)
-        return m, StepInfo(self.k * self.T_s, self.state, list(events))
+        return m, StepInfo(self.k * self.T_s, self.state.copy(), list(events))
 
     def advance(self, duty: float) -> tuple[Measurement, tuple[Event, ...] | list[Event]]:
         """:meth:`step` without the :class:`StepInfo`: the measurement and the events.
@@ -268,14 +270,16 @@ class SampledRig:
         t = k * self.T_s
         floats = self.floats
         x_ticks, phi_ticks, left, right = self._read(floats[0], floats[2], t, swept)
+        if self._quiet:                                # started, no button pressed
+            return Measurement(x_ticks, phi_ticks, left, right, False, False)
         start, reset = self._start, self._reset
         if self._start_k is None:
             if t >= self._idle_s - 1e-12:
                 start = True
             if start:
                 self._start_k = k
-        if start or reset:
-            self._start = self._reset = False
+        self._start = self._reset = False
+        self._quiet = self._start_k is not None
         return Measurement(x_ticks, phi_ticks, left, right, start, reset)
 
     def __repr__(self) -> str:
