@@ -128,7 +128,7 @@ def settling_time(t: Array, y: Array, band: float, *, since: float = 0.0,
     entered = t[0] if outside.size == 0 else t[outside[-1] + 1]
     if t[-1] - entered < min_hold - 1e-12:
         return None
-    return float(entered - since)
+    return round(float(entered - since), 9)       # k T_s differences: no round-off digits
 
 
 @dataclass(frozen=True)
