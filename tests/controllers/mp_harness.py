@@ -16,7 +16,8 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[1]
 TOOLS = REPO / "tools" / "micropython"
 RUNNER = TOOLS / "run.mjs"
 ENTRY = (TOOLS / "node_modules" / "@micropython" / "micropython-webassembly-pyscript"
@@ -25,7 +26,8 @@ PACKAGE = REPO / "src" / "pendolo" / "controllers"
 BOARD_FILES = ("__init__.py", "base.py", "supervisor.py", "pid.py", "cascade.py", "lqg.py")
 """What the board gets of ``pendolo.controllers`` (``gains.py`` is CPython-only)."""
 
-__all__ = ["BOARD_FILES", "PACKAGE", "ensure_micropython", "run_cpython", "run_micropython"]
+__all__ = ["BOARD_FILES", "PACKAGE", "ensure_micropython", "run_cpython", "run_micropython",
+           "same_under_both"]
 
 
 def ensure_micropython() -> str:
@@ -48,7 +50,8 @@ def _puts(tmp_path: Path) -> list[str]:
     """``--put`` arguments: the board files in ``/lib/pendolo/controllers``, a stub parent."""
     stub = tmp_path / "pendolo__init__.py"
     stub.write_text('"""pendolo on the board: only the controllers."""\n', encoding="utf-8")
-    args = ["--put", f"{stub}=/lib/pendolo/__init__.py"]
+    args = ["--put", f"{stub}=/lib/pendolo/__init__.py",
+            "--put", f"{HERE / 'mp_common.py'}=/lib/mp_common.py"]
     for name in BOARD_FILES:
         args += ["--put", f"{PACKAGE / name}=/lib/pendolo/controllers/{name}"]
     return args
@@ -62,6 +65,23 @@ def run_micropython(node: str, script: Path, tmp_path: Path) -> subprocess.Compl
 
 def run_cpython(script: Path) -> subprocess.CompletedProcess[str]:
     """Run ``script`` under this CPython, with pendolo from the source tree."""
+    path = os.pathsep.join([str(REPO / "src"), str(HERE)])      # and mp_common.py
     return subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
                           timeout=300, check=False, cwd=REPO,
-                          env=dict(os.environ, PYTHONPATH=str(REPO / "src")))
+                          env=dict(os.environ, PYTHONPATH=path))
+
+
+def same_under_both(node: str, script: Path, tmp_path: Path) -> list[str]:
+    """Run ``script`` under CPython and MicroPython; fail unless both print the same
+    lines; return them."""
+    cpy = run_cpython(script)
+    assert cpy.returncode == 0, cpy.stderr
+    mpy = run_micropython(node, script, tmp_path)
+    assert mpy.returncode == 0, f"MicroPython failed:\n{mpy.stderr}"
+    a, b = cpy.stdout.splitlines(), mpy.stdout.splitlines()
+    if a != b:
+        first = next((f"line {k + 1}: CPython {x!r} != MicroPython {y!r}"
+                      for k, (x, y) in enumerate(zip(a, b, strict=False)) if x != y),
+                     f"lengths differ: CPython {len(a)} lines, MicroPython {len(b)} lines")
+        pytest.fail(first, pytrace=False)
+    return a

@@ -16,18 +16,11 @@ error, RESET and a fall.
 import binascii
 import struct
 
+from mp_common import Lcg, show
+
 from pendolo.controllers.base import Measurement
 from pendolo.controllers.lqg import LQGLaw
 from pendolo.controllers.supervisor import Supervisor
-
-
-def bits(value):
-    """The 8 bytes of a double as hex: equal strings mean equal floats, to the last bit."""
-    return binascii.hexlify(struct.pack("<d", float(value))).decode()
-
-
-def show(label, *values):
-    print(label + " " + " ".join(bits(v) for v in values))
 
 
 def decode(tree):
@@ -43,17 +36,6 @@ def floor(v):
     """``math.floor`` with ``int`` and a comparison (exact in IEEE 754)."""
     i = int(v)
     return i - 1 if v < i else i
-
-
-class Lcg:
-    """A small linear congruential generator (numbers are the same in every interpreter)."""
-
-    def __init__(self, seed):
-        self.state = seed
-
-    def next(self):
-        self.state = (1103515245 * self.state + 12345) % 2147483648
-        return self.state
 
 
 class Rig:

@@ -8,35 +8,11 @@ printed as the hex of their 8 bytes, so "identical" means every bit.
 """
 
 # ruff: noqa: UP031
-import binascii
-import struct
+from mp_common import Lcg, show
 
 from pendolo.controllers.base import Measurement
 from pendolo.controllers.cascade import CascadeController
 from pendolo.controllers.pid import AUTO, MANUAL, PID
-
-
-def bits(value):
-    """The 8 bytes of a double as hex: equal strings mean equal floats, to the last bit."""
-    return binascii.hexlify(struct.pack("<d", float(value))).decode()
-
-
-def show(label, *values):
-    print(label + " " + " ".join(bits(v) for v in values))
-
-
-class Lcg:
-    """A small linear congruential generator (numbers are the same in every interpreter)."""
-
-    def __init__(self, seed):
-        self.state = seed
-
-    def next(self):
-        self.state = (1103515245 * self.state + 12345) % 2147483648
-        return self.state
-
-    def uniform(self, lo, hi):
-        return lo + (hi - lo) * (self.next() / 2147483648.0)
 
 
 def pid_runs():

@@ -23,7 +23,7 @@ from pendolo.controllers.lqg_file import (
 from pendolo.errors import InputError
 from pendolo.params import preset
 
-from .mp_harness import run_cpython, run_micropython
+from .mp_harness import same_under_both
 
 HERE = Path(__file__).resolve().parent
 
@@ -223,14 +223,8 @@ def test_same_duty_under_micropython_to_the_last_bit(node: str, thesis: Any,
     script = tmp_path / "lqg_run.py"
     body = (HERE / "mp_lqg.py").read_text(encoding="utf-8")
     script.write_text(f"NUMBERS = {designs!r}\n{body}", encoding="utf-8")
-    cpy = run_cpython(script)
-    assert cpy.returncode == 0, cpy.stderr
-    mpy = run_micropython(node, script, tmp_path)
-    assert mpy.returncode == 0, f"MicroPython failed:\n{mpy.stderr}"
-    a, b = cpy.stdout.splitlines(), mpy.stdout.splitlines()
+    a = same_under_both(node, script, tmp_path)
     assert a[-1] == "done" and len(a) > 2000
     # the runs do what they are there for: a saturated start, a fall, a reset
     assert any(line.startswith("fall.") and "FAULT fall" in line for line in a)
     assert "rf.4 IDLE None" in a and "rf.9 FAULT fall" in a
-    assert a == b, next(f"line {k + 1}: CPython {x!r} != MicroPython {y!r}"
-                        for k, (x, y) in enumerate(zip(a, b, strict=False)) if x != y)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from .mp_harness import BOARD_FILES, PACKAGE, run_cpython, run_micropython
+from .mp_harness import BOARD_FILES, PACKAGE, run_micropython, same_under_both
 
 HERE = Path(__file__).resolve().parent
 SCENARIOS = HERE / "mp_scenarios.py"
@@ -17,23 +17,11 @@ SCENARIOS = HERE / "mp_scenarios.py"
 ALLOWED_IMPORTS = {"math", "sys"}
 
 
-def _first_difference(a: list[str], b: list[str]) -> str:
-    for k, (x, y) in enumerate(zip(a, b, strict=False)):
-        if x != y:
-            return f"line {k + 1}: CPython {x!r} != MicroPython {y!r}"
-    return f"lengths differ: CPython {len(a)} lines, MicroPython {len(b)} lines"
-
-
 def test_same_outputs_as_cpython_to_the_last_bit(node: str, tmp_path: Path) -> None:
     # mp_scenarios.py drives the PID (each scaling, limits, modes, set_*), the cascade on a
     # toy plant and the supervisor, printing every float as its 8 bytes in hex.
-    cpy = run_cpython(SCENARIOS)
-    assert cpy.returncode == 0, cpy.stderr
-    mpy = run_micropython(node, SCENARIOS, tmp_path)
-    assert mpy.returncode == 0, f"MicroPython failed:\n{mpy.stderr}"
-    a, b = cpy.stdout.splitlines(), mpy.stdout.splitlines()
-    assert a[-1] == "done" and len(a) > 2000
-    assert a == b, _first_difference(a, b)
+    lines = same_under_both(node, SCENARIOS, tmp_path)
+    assert lines[-1] == "done" and len(lines) > 2000
 
 
 def test_board_package_imports_without_gains(node: str, tmp_path: Path) -> None:

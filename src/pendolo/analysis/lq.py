@@ -38,7 +38,7 @@ from pendolo.analysis.linear import jacobians
 from pendolo.analysis.rig_linear import rig_jacobians
 from pendolo.errors import InputError
 from pendolo.params import RigParams
-from pendolo.physics.motor import effective_cartpole
+from pendolo.physics.motor import back_emf_damping, effective_cartpole, force_per_volt
 
 __all__ = [
     "INPUTS",
@@ -90,8 +90,7 @@ def force_law(params: RigParams) -> tuple[float, float]:
     """
     _four_states(params)
     mo = params.motor
-    G = mo.tau_m / mo.r                       # rotor rad per metre of cart travel
-    return mo.K * G * mo.V_max / mo.R_a, (mo.K * G) ** 2 / mo.R_a
+    return force_per_volt(mo) * mo.V_max, back_emf_damping(mo)      # physics.motor
 
 
 def input_model(params: RigParams, input: str = "duty") -> tuple[Array, Array]:

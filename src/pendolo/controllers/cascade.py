@@ -135,20 +135,13 @@ class CascadeController(Supervisor):
 
     Attributes
     ----------
-    mode : str
-        One of :data:`MODES`.
-    fault_reason : str or None
-        Why the controller entered FAULT (one line), ``None`` otherwise.
     pid_x, pid_phi : PID
         The two loops, for inspection.
     phi_setpoint : float
         The rod's setpoint of the last sample [ticks].
-    duty : float
-        The duty of the last sample.
-    x, phi : int or float
-        The last counts relative to the calibration zero [ticks].
-    x_zero, phi_zero : int or None
-        The calibration zero (raw counts); ``None`` before calibration.
+
+    The supervisor's (``mode``, ``status``, ``fault_reason``, ``duty``, ``x``, ``phi``,
+    ``x_zero``, ``phi_zero``) as :class:`~pendolo.controllers.supervisor.Supervisor`.
 
     Examples
     --------

@@ -59,6 +59,7 @@ from pendolo.physics.motor import (
     cart_force,
     cart_force_of,
     effective_cartpole,
+    force_per_volt,
     motor_speed,
     motor_speed_of,
 )
@@ -227,7 +228,7 @@ def coulomb_step(params: RigParams, *, duty_max: float = 1.0) -> float:
     if cp.F_c == 0.0:
         return math.inf
     inv_mass = cp.J / cp.q
-    F_stall = mo.K * mo.tau_m * mo.V_max / (mo.r * mo.R_a)
+    F_stall = force_per_volt(mo) * mo.V_max
     a_max = (F_stall * duty_max + cp.F_c) * inv_mass
     rate = cp.F_c / cp.v_c * inv_mass
     return float(min(cp.v_c / a_max, 0.3 / rate))

@@ -69,6 +69,13 @@ def rk4_step(s: Any, duty: float, F_ext: float, h: float, c: Any) -> Any:
             s[4] + w * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]))
 
 
+def _integrate(s: Any, duty: float, F_ext: float, h: float, n: int, c: Any) -> Any:
+    """``n`` :func:`rk4_step` steps from the tuple ``s``, the duty held."""
+    for _ in range(n):
+        s = rk4_step(s, duty, F_ext, h, c)
+    return s
+
+
 def _advance(y: Any, duty: float, F_ext: float, h: float, n: int, c: Any) -> Any:
     """``n`` RK4 steps of size ``h`` of the rig from ``y``, duty held (:func:`rk4_step`).
 
@@ -79,10 +86,8 @@ def _advance(y: Any, duty: float, F_ext: float, h: float, n: int, c: Any) -> Any
     size = y.shape[0]
     if size != STATE_SIZE and (size != 4 or c[RC.L_a] != 0.0):
         raise ValueError("rig state must have 5 entries (or 4 with L_a = 0)")
-    s = (y[RS.x], y[RS.x_dot], y[RS.theta], y[RS.theta_dot],
-         y[RS.i_a] if size == STATE_SIZE else 0.0)
-    for _ in range(n):
-        s = rk4_step(s, duty, F_ext, h, c)
+    s = _integrate((y[RS.x], y[RS.x_dot], y[RS.theta], y[RS.theta_dot],
+                    y[RS.i_a] if size == STATE_SIZE else 0.0), duty, F_ext, h, n, c)
     out = np.empty(size)
     for i in range(size):
         if not np.isfinite(s[i]):
@@ -98,9 +103,8 @@ def _advance_into(y: Any, out: Any, duty: float, F_ext: float, h: float, n: int,
     ``y`` must have 5 entries. Returns False, leaving ``out`` undefined, when the result
     is not finite. Nothing is allocated: the simulator's per-sample path.
     """
-    s = (y[RS.x], y[RS.x_dot], y[RS.theta], y[RS.theta_dot], y[RS.i_a])
-    for _ in range(n):
-        s = rk4_step(s, duty, F_ext, h, c)
+    s = _integrate((y[RS.x], y[RS.x_dot], y[RS.theta], y[RS.theta_dot], y[RS.i_a]),
+                   duty, F_ext, h, n, c)
     for i in range(STATE_SIZE):
         if not np.isfinite(s[i]):
             return False
@@ -121,7 +125,7 @@ CORES = (
 )
 """The physics functions the kernel calls, registered with numba as jitable."""
 
-_PARTS = (_derivative, _along, rk4_step)
+_PARTS = (_derivative, _along, rk4_step, _integrate)
 """The kernel's own steps, jitable as the cores."""
 
 _SOURCES = (_params, _cartpole, _motor, _rig, _layout)
