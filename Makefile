@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean check-node
+.PHONY: demo test lint bench clean check-node check-browser
 
 # The MicroPython tests run the board's controllers under MicroPython built for WebAssembly:
 # they need Node.js (>= 18) and npm; the npm package itself is installed by the tests.
@@ -14,6 +14,12 @@ check-node:
 	       "install them (Debian: apt-get install nodejs npm) and run make test again" >&2; exit 1; }
 	@node -e 'process.exit(Number(process.versions.node.split(".")[0]) >= 18 ? 0 : 1)' || { \
 	  echo "make test: Node.js >= 18 is needed, found $$(node --version)" >&2; exit 1; }
+
+# The lab's tests drive the page in a real browser: Debian's Chromium, headless.
+check-browser:
+	@command -v chromium >/dev/null 2>&1 || { \
+	  echo "make test: Chromium is needed for the lab's browser tests;" \
+	       "install it (Debian: apt-get install chromium) and run make test again" >&2; exit 1; }
 
 $(STAMP): pyproject.toml
 	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "pendolo needs Python >= 3.11")'
@@ -26,7 +32,7 @@ demo: $(STAMP)
 	mkdir -p out
 	$(BIN)/pendolo report -o out/report.html --figures out/figures
 
-test: check-node $(STAMP)
+test: check-node check-browser $(STAMP)
 	$(BIN)/python -m pytest
 
 lint: $(STAMP)

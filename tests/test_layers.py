@@ -3,7 +3,8 @@
 The order, lowest first (docs/architecture.md)::
 
     errors, io, params <- physics <- analysis <- controllers <- sim
-        <- experiments, identify <- design <- viz <- report <- cli
+        <- experiments, identify <- design <- viz <- gym, hardware, robustness
+        <- lab <- report <- cli
 
 A module may import from its own layer or a lower one, never a higher one; nothing
 outside ``cli`` imports ``cli``. Imports inside functions count too: a deferred import is
@@ -20,8 +21,8 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "pendolo"
 
 LAYERS = (("errors", "io", "params"), ("physics",), ("analysis",), ("controllers",),
-          ("sim",), ("experiments", "identify"), ("design",), ("viz",), ("report",),
-          ("cli",))
+          ("sim",), ("experiments", "identify"), ("design",), ("viz",),
+          ("gym", "hardware", "robustness"), ("lab",), ("report",), ("cli",))
 RANK = {name: rank for rank, names in enumerate(LAYERS) for name in names}
 
 

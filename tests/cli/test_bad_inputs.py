@@ -13,19 +13,20 @@ that are awkward to write inline (binary, Latin-1, UTF-16) are in ``bad_inputs/`
 
 from __future__ import annotations
 
+import importlib
 import os
 import shutil
 import subprocess
 import sys
 import time
-from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
-CORPUS = Path(__file__).parent / "bad_inputs"
+from .cases import Case, case, corpus
+
 FAST_S = 15.0        # a mistake must be caught long before any real work (tune: minutes)
 TIMEOUT_S = 90.0
 WORKERS = 3
@@ -50,32 +51,6 @@ COMMON_FILES: dict[str, bytes | str] = {
     "rig.csv": _log("t,duty,bridge,x_ticks,phi_ticks", RIG_ROWS),
 }
 COMMON_DIRS = ("adir",)
-
-
-@dataclass(frozen=True)
-class Case:
-    """One mistake: the arguments, the files it needs, what the error line must say."""
-
-    argv: tuple[str, ...]
-    expect: tuple[str, ...] = ()
-    files: Mapping[str, bytes | str] = field(default_factory=dict)
-    dirs: tuple[str, ...] = ()
-    fifos: tuple[str, ...] = ()
-
-    @property
-    def id(self) -> str:
-        return " ".join(self.argv)[:90]
-
-
-def case(*argv: str, expect: str | tuple[str, ...] = (),
-         files: Mapping[str, bytes | str] | None = None, dirs: tuple[str, ...] = (),
-         fifos: tuple[str, ...] = ()) -> Case:
-    return Case(tuple(argv), (expect,) if isinstance(expect, str) else expect, files or {},
-                dirs, fifos)
-
-
-def corpus(name: str) -> bytes:
-    return (CORPUS / name).read_bytes()
 
 
 # ---------------------------------------------------------------- the cases
@@ -588,8 +563,17 @@ def _identify_limit_cases() -> list[Case]:
     return out
 
 
+def _module_cases() -> list[Case]:
+    """The ``CASES`` of every ``cases_*.py`` beside this file (one per later command)."""
+    out: list[Case] = []
+    for path in sorted(Path(__file__).parent.glob("cases_*.py")):
+        out.extend(importlib.import_module(f"{__package__}.{path.stem}").CASES)
+    return out
+
+
 CASES: list[Case] = [*_param_cases(), *_gain_cases(), *_option_cases(), *_output_cases(),
-                     *_csv_cases(), *_review_cases(), *_identify_limit_cases()]
+                     *_csv_cases(), *_review_cases(), *_identify_limit_cases(),
+                     *_module_cases()]
 
 
 # ---------------------------------------------------------------- running them
