@@ -133,3 +133,58 @@ def test_bad_options_are_refused(options, message):
 def test_step_before_reset_is_an_error():
     with pytest.raises(RuntimeError, match="before reset"):
         SampledRig().step(0.0)
+
+
+# ---------------------------------------------------------------- the hanging start
+
+
+@pytest.mark.parametrize("options", [{}, {"noise": 0.4}])
+def test_a_hanging_rod_reads_half_a_turn_from_the_first_sample(options):
+    # the counts are relative to upright: hanging is -ticks_per_rev / 2, with no edges
+    # counted (or missed) on the way there, and at rest it stays there with duty 0
+    rig = SampledRig(seed=3, **options)
+    m = rig.reset("hanging")
+    half = rig.params.sensors.ticks_per_rev // 2
+    jitter = 2 if options else 0                  # ticks of edge noise, not of misses
+    assert abs(m.phi_ticks + half) <= jitter and abs(m.x_ticks) <= jitter and m.start
+    counts, events = [], []
+    for _ in range(400):
+        m, info = rig.step(0.0)
+        counts.append(m.phi_ticks)
+        events += [e.kind for e in info.events]
+    assert events == ["release"]
+    assert info.state[2] == 0.0 and info.state[0] == 0.0    # hanging is an equilibrium
+    assert max(abs(c + half) for c in counts) <= jitter
+    # the thousand edges to hanging were never travelled, so none of them can be missed
+    m = SampledRig(seed=3, miss_probability=0.5).reset("hanging")
+    assert m.phi_ticks == -half
+
+
+def test_a_hanging_start_is_held_hanging_then_set_swinging():
+    rig = SampledRig(seed=0)
+    rig.reset("hanging:4:-0.3")
+    held = [rig.step(0.0)[1] for _ in range(1)]
+    assert held[0].state[2] == 0.0 and held[0].state[3] == 0.0
+    _, info = rig.step(0.0)                      # released at this period's start
+    assert [e.kind for e in info.events] == ["release"]
+    assert rig.release_t == pytest.approx(0.005)
+    # the released rod, 4 degrees counter-clockwise of hanging turning at -0.3 rad/s,
+    # one sample later: small-angle pendulum, theta = theta0 cos(w t) + (rate / w) sin(w t)
+    w = rig.params.cartpole.natural_frequency
+    t = rig.T_s
+    expect = math.radians(4) * math.cos(w * t) + (-0.3 / w) * math.sin(w * t)
+    assert info.state[2] == pytest.approx(expect, abs=2e-5)
+
+
+@pytest.mark.parametrize(("spec", "words"), [
+    ("hanging:3", "scenario must be one of"),
+    ("hanging:3:1:2", "scenario must be one of"),
+    ("hanging:x:0", "the offset [deg] must be a number, got 'x'"),
+    ("hanging:200:0", "the offset [deg] must be between -180 and 180, got 200"),
+    ("hanging:0:nan", "the rate [rad/s] must be between -50 and 50, got nan"),
+    ("hanging:0:1e400", "the rate [rad/s] must be between -50 and 50, got inf"),
+])
+def test_bad_hanging_scenarios_are_refused(spec, words):
+    with pytest.raises(InputError, match=None) as err:
+        SampledRig().reset(spec)
+    assert words in str(err.value)

@@ -70,6 +70,10 @@ class _Encoder:
         self.cell = 0
         self.count = 0
 
+    def prime(self, position: float) -> None:
+        """Count from ``position`` as if the encoder had followed the shaft there."""
+        self.cell = self.count = math.floor((position - self.zero) * self.scale + self.phase)
+
     def update(self, position: float) -> int:
         u = (position - self.zero) * self.scale
         if self.noise > 0.0:
@@ -103,6 +107,16 @@ class ScalarRigSensors:
         self.rod = _Encoder(s.ticks_per_rad, math.pi, phase, noise, miss_probability, gen)
         self.left = _Switch(-s.switch_x, False, s.switch_debounce)
         self.right = _Switch(s.switch_x, True, s.switch_debounce)
+
+    def prime(self, x: float, theta: float) -> None:
+        """Start the counts at the rig's first pose, edges not counted one by one.
+
+        The counts are relative to the rod upright and the cart centred, so a rod that
+        rests hanging reads ``-ticks_per_rev / 2`` from the first sample, with no noise or
+        misses on the way there (it never travelled that way).
+        """
+        self.cart.prime(x)
+        self.rod.prime(theta)
 
     def read(self, x: float, theta: float, t: float,
              swept: tuple[float, float] | None = None) -> tuple[int, int, bool, bool]:

@@ -153,7 +153,8 @@ class SampledRig:
 
     def reset(self, scenario: str | Scenario = "tap", *,
               seed: int | np.random.Generator | None = None) -> Measurement:
-        """The rig as the operator leaves it: rod held upright, cart centred, at t = 0.
+        """The rig as the operator leaves it: rod held upright (or hanging, for a
+        ``hanging`` scenario), cart centred, at t = 0.
 
         Returns the first measurement (with ``start=True`` when the scenario presses
         START at once). ``seed`` restarts the noise generator.
@@ -166,7 +167,9 @@ class SampledRig:
                                          miss_probability=self.miss_probability, rng=self.rng)
         self._read = self._sensors.read_ideal if self.ideal_sensing else self._sensors.read
         self.state = rest_state(self.params)          # held by hand, upright, centred
+        self.state[2] = self.scenario.theta0          # or hanging, for a swing-up
         self.floats: list[float] = self.state.tolist()
+        self._sensors.prime(self.floats[0], self.floats[2])
         """:attr:`state` as plain floats (do not modify)."""
         self.k = 0
         self.held = True
@@ -252,10 +255,11 @@ class SampledRig:
         return self._measure(swept), events
 
     def _release(self, t: float, sc: Scenario) -> Event:
-        """The hand lets go: the rod at the scenario's tilt, and its tap if it has one."""
+        """The hand lets go: the rod at the scenario's tilt and rate, and its tap."""
         self.held = False
         state = self.state.copy()
-        state[2] = math.pi + math.radians(sc.tilt_deg)
+        state[2] = sc.theta0 + math.radians(sc.tilt_deg)
+        state[3] = sc.rate_rad_s
         if sc.impulse_Ns:
             state = rig_tap(state, sc.impulse_Ns, self.params)
         self.state = state
