@@ -188,3 +188,15 @@ def test_bad_hanging_scenarios_are_refused(spec, words):
     with pytest.raises(InputError, match=None) as err:
         SampledRig().reset(spec)
     assert words in str(err.value)
+
+
+def test_a_tilt_can_carry_a_rate():
+    rig = SampledRig(seed=0)
+    rig.reset("tilt:2:0.4")                      # leaning left and falling that way
+    rig.step(0.0)
+    _, info = rig.step(0.0)                      # released: rate given, then a free period
+    assert [e.kind for e in info.events] == ["release"]
+    assert info.state[3] > 0.4                   # and falling faster, the rod unstable
+    assert SampledRig().reset("tilt:3").phi_ticks == 0      # held upright until the release
+    with pytest.raises(InputError, match=r"the rate \[rad/s\] must be a number, got 'q'"):
+        SampledRig().reset("tilt:1:q")

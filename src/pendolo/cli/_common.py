@@ -183,10 +183,12 @@ def load_gains_option(value: str) -> Any:
 
 def add_scenario(parser: argparse.ArgumentParser) -> None:
     """Add ``--scenario``: what happens when the rod is let go."""
-    parser.add_argument("--scenario", default="tap", metavar="tap[:NS]|tilt:DEG|pulse:N:S|start",
+    parser.add_argument("--scenario", default="tap",
+                        metavar="tap[:NS]|tilt:DEG[:RAD_S]|pulse:N:S|start|hanging[:DEG:RAD_S]",
                         help="what happens when the rod is let go (default: tap, 1 N s; "
-                             "NS within +-100, DEG within +-180, N within +-1000, S 0 to "
-                             "1000; docs/simulation.md)")
+                             "NS within +-100, DEG within +-180, RAD_S within +-50, N within "
+                             "+-1000, S 0 to 1000; hanging: the rod rests hanging, for a "
+                             "swing-up; docs/simulation.md)")
 
 
 def scenario_option(value: str) -> Any:

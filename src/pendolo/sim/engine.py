@@ -197,7 +197,8 @@ def simulate(params: RigParams | None = None, *, gains: Any = "theory",
         ``status`` (:class:`~pendolo.controllers.base.Status`) and ``T_s`` equal to the
         run's; replaces the default cascade.
     scenario : str or Scenario
-        See :mod:`pendolo.sim.scenarios` (``tap``, ``tilt:DEG``, ``pulse:N:S``, ``start``).
+        See :mod:`pendolo.sim.scenarios` (``tap``, ``tilt:DEG[:RAD_S]``, ``pulse:N:S``,
+        ``start``, ``hanging[:DEG:RAD_S]``).
     duration : float
         Simulated time after the release [s], >= ``T_s`` and at most
         :data:`MAX_SAMPLES` samples; the run ends at the last sample at or before it.

@@ -10,8 +10,9 @@ swinging (``hanging``, ``hanging:DEG:RAD_S``).
 ``tap`` or ``tap:NS``
     the thesis' disturbance: an impulse of NS newton-seconds (default 1) at the cart's
     force input, the rod exactly upright (ch. 12, 15);
-``tilt:DEG``
-    the rod let go DEG degrees from upright, at rest (``phi = +DEG``: top to the left);
+``tilt:DEG`` or ``tilt:DEG:RAD_S``
+    the rod let go DEG degrees from upright (``phi = +DEG``: top to the left), at rest or
+    turning at RAD_S rad/s (the initial states of a region of attraction);
 ``pulse:N:S``
     a force of N newtons on the cart for S seconds, the rod upright;
 ``start``
@@ -32,7 +33,7 @@ from pendolo.errors import InputError
 
 __all__ = ["SCENARIO_HELP", "Scenario", "parse_scenario"]
 
-SCENARIO_HELP = "tap[:NS] | tilt:DEG | pulse:N:S | start | hanging[:DEG:RAD_S]"
+SCENARIO_HELP = "tap[:NS] | tilt:DEG[:RAD_S] | pulse:N:S | start | hanging[:DEG:RAD_S]"
 
 
 @dataclass(frozen=True)
@@ -99,9 +100,10 @@ def parse_scenario(spec: str) -> Scenario:
     if kind == "tap" and len(args) <= 1:
         impulse = _number(spec, "the impulse [N s]", args[0], low=-100, high=100) if args else 1.0
         return Scenario(spec, impulse_Ns=impulse)
-    if kind == "tilt" and len(args) == 1:
-        return Scenario(spec, tilt_deg=_number(spec, "the tilt [deg]", args[0],
-                                               low=-180, high=180))
+    if kind == "tilt" and len(args) in (1, 2):
+        tilt = _number(spec, "the tilt [deg]", args[0], low=-180, high=180)
+        rate = _number(spec, "the rate [rad/s]", args[1], low=-50, high=50) if args[1:] else 0.0
+        return Scenario(spec, tilt_deg=tilt, rate_rad_s=rate)
     if kind == "pulse" and len(args) == 2:
         force = _number(spec, "the force [N]", args[0], low=-1000, high=1000)
         duration = _number(spec, "the duration [s]", args[1], low=0, high=1000)
