@@ -1,0 +1,1 @@
+"""Tests of the lab: its parts alone, its server over HTTP and WebSocket, its page in Chromium."""
