@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean check-node check-browser
+.PHONY: demo test lint bench clean check-node check-browser firmware
 
 # The MicroPython tests run the board's controllers under MicroPython built for WebAssembly:
 # they need Node.js (>= 18) and npm; the npm package itself is installed by the tests.
@@ -41,6 +41,10 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	@for f in benchmarks/bench_*.py; do [ -e "$$f" ] || continue; $(BIN)/python "$$f" || exit 1; done
+
+# The board's image (docs/hardware.md): firmware/ and the board files, compiled with mpy-cross.
+firmware: $(STAMP)
+	$(BIN)/python -m pendolo.hardware.image out/firmware
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache .hypothesis tools/micropython/node_modules
