@@ -68,7 +68,7 @@ if TYPE_CHECKING:
     from pendolo.params import RigParams
 
 __all__ = ["BUILTIN_BRYSON", "BUILTIN_SIGMA_U", "BUILTIN_SIGMA_ZERO", "FORMAT", "LQGMatrices",
-           "build_lqg", "builtin_matrices", "load_design", "lqg_matrices",
+           "build_lqg", "builtin_matrices", "check_rig", "load_design", "lqg_matrices",
            "matrices_from_mapping"]
 
 FORMAT = "pendolo-lqg-1"
@@ -309,7 +309,7 @@ def builtin_matrices(params: RigParams) -> LQGMatrices:
                         sigma_zero=BUILTIN_SIGMA_ZERO, design=design)
 
 
-def _check_rig(matrices: LQGMatrices, params: RigParams, source: str) -> None:
+def check_rig(matrices: LQGMatrices, params: RigParams, source: str) -> None:
     """A design file runs only on the sample period and encoders it was made for."""
     s = params.sensors
     for key, mine, rigs, unit in (("T_s", matrices.T_s, params.timing.T_s, "s"),
@@ -327,7 +327,7 @@ def build_lqg(arg: str | None, params: RigParams, options: dict[str, Any]) -> Su
         matrices = builtin_matrices(params)
     else:
         matrices = load_design(arg)
-        _check_rig(matrices, params, arg)
+        check_rig(matrices, params, arg)
     try:
         return Supervisor(matrices.law(), params, **options)
     except (TypeError, ValueError) as exc:
