@@ -23,7 +23,8 @@ RUNNER = TOOLS / "run.mjs"
 ENTRY = (TOOLS / "node_modules" / "@micropython" / "micropython-webassembly-pyscript"
          / "micropython.mjs")
 PACKAGE = REPO / "src" / "pendolo" / "controllers"
-BOARD_FILES = ("__init__.py", "base.py", "supervisor.py", "pid.py", "cascade.py", "lqg.py")
+BOARD_FILES = ("__init__.py", "base.py", "supervisor.py", "pid.py", "cascade.py", "lqg.py",
+               "policy.py", "swingup.py")
 """What the board gets of ``pendolo.controllers`` (``gains.py`` is CPython-only)."""
 
 __all__ = ["BOARD_FILES", "PACKAGE", "ensure_micropython", "run_cpython", "run_micropython",

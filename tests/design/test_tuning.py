@@ -96,6 +96,22 @@ def test_a_rod_zero_one_tick_off_leaves_the_cart_off_centre():
     assert run.metrics().x_settle_s is None
 
 
+def test_the_batch_scores_what_the_single_run_simulator_scores(shipped):
+    # evaluate() runs its 21 cases on the batch simulator; each case scored from
+    # simulate() itself (the reference the batch is held to) gives the same numbers
+    from pendolo.design.tuning import SENSING_CASES, _case_result
+
+    g = gain_preset("tuned")
+    rigs = robust_cases(preset())
+    runs = [(name, p, {}) for name, p in rigs] + [
+        (f"{name}, {sensing}", p, options) for sensing, options in SENSING_CASES.items()
+        for name, p in rigs]
+    for (name, p, options), case in zip(runs, shipped.cases, strict=True):
+        alone = _case_result(name, simulate(p, gains=g, scenario="tap", duration=11.0,
+                                            **options))
+        assert alone == case
+
+
 def test_robust_cases_move_one_parameter_each():
     p = preset()
     cases = dict(robust_cases(p))

@@ -66,7 +66,7 @@ def add_gains(parser: argparse.ArgumentParser, *, default: str | None = "theory"
                              "which keep the rod up; docs/tuning.md)")
 
 
-CONTROLLER_METAVAR = "cascade[:PRESET|:FILE]|lqg[:FILE]"
+CONTROLLER_METAVAR = "cascade[:PRESET|:FILE]|lqg[:FILE]|swingup[:FILE]|policy:FILE"
 
 
 def add_controller(parser: argparse.ArgumentParser) -> None:
@@ -76,7 +76,9 @@ def add_controller(parser: argparse.ArgumentParser) -> None:
                              "loop with its printed gains), cascade:theory|practical|tuned, "
                              "cascade:FILE.toml, lqg (the built-in LQG: a Kalman filter and "
                              "LQR, docs/control.md), lqg:FILE.toml (a design of `pendolo "
-                             "lqr -o`); default cascade:theory")
+                             "lqr -o`), swingup[:FILE.toml] (from the rod hanging, with "
+                             "--scenario hanging), policy:FILE.npz (of `pendolo learn`); "
+                             "default cascade:theory")
     add_gains(parser, default=None)
 
 

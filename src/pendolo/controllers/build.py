@@ -5,6 +5,10 @@ A spec names a law and, after a colon, its argument::
     cascade               the thesis' double loop with its printed gains (``theory``)
     cascade:PRESET        a gain preset: theory, practical, tuned
     cascade:FILE.toml     a TOML gain file (see :mod:`pendolo.controllers.gains`)
+    lqg, lqg:FILE.toml    the LQG law (see :mod:`pendolo.controllers.lqg_file`)
+    swingup[:FILE.toml]   swing-up from hanging, then the LQG
+                          (see :mod:`pendolo.controllers.swingup_file`)
+    policy:FILE.npz       a learned policy (see :mod:`pendolo.controllers.policy_file`)
 
 :func:`build` turns a spec into a ready :class:`~pendolo.controllers.supervisor.Supervisor`
 for a rig; the command line's ``--controller`` options, the library and the tests all go
@@ -83,9 +87,23 @@ def _lqg(arg: str | None, params: RigParams, options: dict[str, Any]) -> Supervi
     return build_lqg(arg, params, options)
 
 
+def _swingup(arg: str | None, params: RigParams, options: dict[str, Any]) -> Supervisor:
+    from pendolo.controllers.swingup_file import build_swingup
+
+    return build_swingup(arg, params, options)
+
+
+def _policy(arg: str | None, params: RigParams, options: dict[str, Any]) -> Supervisor:
+    from pendolo.controllers.policy_file import build_policy
+
+    return build_policy(arg, params, options)
+
+
 LAWS: dict[str, LawEntry] = {
     "cascade": LawEntry(_cascade, "cascade[:theory|practical|tuned|FILE.toml]"),
     "lqg": LawEntry(_lqg, "lqg[:FILE.toml]"),
+    "swingup": LawEntry(_swingup, "swingup[:FILE.toml]"),
+    "policy": LawEntry(_policy, "policy:FILE.npz"),
 }
 """The laws a spec can name."""
 

@@ -24,7 +24,10 @@ How
    (:func:`gain_robust`, a 3 dB gain margin each way), scores above :data:`FAIL`;
    otherwise its cost (:func:`cost`) is the effort (mean RMS duty), the chatter (mean
    RMS duty from 3 s after the tap on, ``duty_rms_steady``) and the worst settling times
-   and steady RMS relative to their budgets.
+   and steady RMS relative to their budgets. The runs of a stage go together through the
+   batch simulator (:func:`pendolo.sim.batch.simulate_batch`: the board's double loop
+   compiled, every rig in one kernel call), which reproduces :func:`pendolo.sim.simulate`
+   sample for sample.
 3. **Refinement.** Nelder-Mead on the logarithms of the four gains and of ``tau_f_phi``
    from the best seed, a fixed budget of evaluations. Everything is deterministic: the
    jittered run has a fixed seed, and nothing else is random.
@@ -43,6 +46,7 @@ import numpy as np
 from pendolo.controllers.gains import GainSet
 from pendolo.errors import InputError
 from pendolo.params import RigParams, preset
+from pendolo.sim.trajectory import Trajectory
 
 __all__ = [
     "DUTY_RMS_STEADY_MAX",
@@ -263,11 +267,10 @@ class Evaluation:
                 "cases": [c.__dict__ | {"meets": c.meets} for c in self.cases]}
 
 
-def _run_case(name: str, params: RigParams, gains: GainSet, **options: Any) -> CaseResult:
-    from pendolo.sim import simulate
+def _case_result(name: str, run: Trajectory) -> CaseResult:
+    """One rig's run after the tap, scored (:class:`CaseResult`)."""
     from pendolo.sim.trajectory import MIN_HOLD_S, PHI_BAND_DEG, X_BAND_M, settling_time
 
-    run = simulate(params, gains=gains, scenario="tap", duration=DURATION_S, **options)
     m = run.metrics()
     bad = tuple(sorted({e.kind for e in run.events
                         if e.kind in ("fall", "limit_switch", "end_stop", "stall", "fault")}))
@@ -278,6 +281,26 @@ def _run_case(name: str, params: RigParams, gains: GainSet, **options: Any) -> C
     return CaseResult(name, m.phi_settle_s, m.x_settle_s, m.rms_duty, m.peak_x_m, bad,
                       m.duty_rms_steady or 0.0, m.duty_reversals_per_s or 0.0,
                       phi_margin, x_margin)
+
+
+def _run_cases(cases: Sequence[tuple[str, RigParams, dict[str, Any]]],
+               gains: GainSet) -> list[CaseResult]:
+    """The tap on every ``(name, rig, options)``, all in one batch.
+
+    :func:`pendolo.sim.batch.simulate_batch` runs the board's double loop on its
+    compiled kernel, sample for sample the runs :func:`pendolo.sim.simulate` makes.
+    """
+    from pendolo.controllers.gains import build_cascade
+    from pendolo.sim.batch import simulate_batch
+
+    rigs = [p for _, p, _ in cases]
+    options = [o for _, _, o in cases]
+    batch = simulate_batch(rigs, controller=[build_cascade(gains, p) for p in rigs],
+                           scenario="tap", duration=DURATION_S,
+                           delay=[bool(o.get("delay", False)) for o in options],
+                           noise=[float(o.get("noise", 0.0)) for o in options],
+                           seed=[int(o.get("seed", 0)) for o in options])
+    return [_case_result(name, batch.trajectory(i)) for i, (name, _, _) in enumerate(cases)]
 
 
 def _or_end(settle_s: float | None) -> float:
@@ -320,13 +343,14 @@ def evaluate(gains: GainSet, params: RigParams | None = None) -> Evaluation:
     """
     params = params if params is not None else preset()
     rigs = robust_cases(params)
-    cases = [_run_case(name, p, gains) for name, p in rigs]
+    cases = _run_cases([(name, p, {}) for name, p in rigs], gains)
     robust = None                                   # None: not checked
     if all(c.meets for c in cases):
         robust = gain_robust(params, gains)
         if robust:
-            cases += [_run_case(f"{name}, {sensing}", p, gains, **options)
-                      for sensing, options in SENSING_CASES.items() for name, p in rigs]
+            cases += _run_cases([(f"{name}, {sensing}", p, options)
+                                 for sensing, options in SENSING_CASES.items()
+                                 for name, p in rigs], gains)
     total = cost(cases) + (FAIL if robust is False else 0.0)
     return Evaluation(gains, tuple(cases), total, robust)
 

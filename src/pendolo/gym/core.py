@@ -1,0 +1,229 @@
+"""What the single and the vector environments share: settings, rigs, starts, spaces.
+
+The settings (:class:`Settings`) are checked once, with one-line errors naming the
+option. The rigs (:class:`Rigs`) are the batch simulator's rows (packed constants, RK4
+sub-steps, sensor rows: :func:`pendolo.sim.batch.rig_rows`, :func:`~pendolo.sim.batch.sensor_rows`),
+for the nominal rig or, with domain randomisation, for rigs whose parameters are each
+moved by up to ``+-randomize`` (:data:`RANDOMIZED`). The starts (:func:`start_states`)
+are the task's: near upright for balancing, hanging at rest for the swing-up.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pendolo.errors import InputError
+from pendolo.gym.kernel import BALANCE, CONFIG, SWINGUP
+from pendolo.params import RigParams, TimingParams, preset
+from pendolo.physics.rig import rig_tap
+from pendolo.sim.batch import rig_rows, sensor_rows
+
+__all__ = ["OBSERVATION", "RANDOMIZED", "REWARDS", "TASKS", "Rigs", "Settings",
+           "given_states", "observation_bounds", "randomized", "settings", "start_states"]
+
+Array = NDArray[np.float64]
+
+TASKS = {"balance": BALANCE, "swingup": SWINGUP}
+OBSERVATION = ("x", "phi", "x_dot", "phi_dot", "left", "right")
+"""The observation's entries [m, rad, m/s, rad/s, 0/1, 0/1] (docs/learning.md)."""
+RANDOMIZED = {"cartpole": ("M", "m", "L", "I", "b", "eta", "F_c"),
+              "motor": ("K", "R_a", "L_a", "J_m", "beta", "V_max")}
+"""The parameters domain randomisation moves, each by its own factor."""
+REWARDS: dict[str, dict[str, float]] = {
+    "balance": {"alive": 1.0, "phi": 10.0, "x": 10.0, "duty": 0.01, "duty_change": 1.0,
+                "rail": 0.0},
+    "swingup": {"alive": 1.0, "phi": 0.0, "x": 1.0, "duty": 0.01, "duty_change": 0.1,
+                "rail": 100.0},
+}
+"""The reward's weights by task (docs/learning.md): per step ``alive`` (balance) or
+``alive (1 + cos phi) / 2`` (swing-up), less ``phi phi^2 + x x^2 + duty u^2 +
+duty_change (u - u_prev)^2`` [SI], less ``rail`` once when the swing-up hits the rail."""
+
+
+def _number(name: str, value: Any, lo: float, hi: float, unit: str = "") -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) \
+            or not math.isfinite(value) or not lo <= value <= hi:
+        raise InputError(f"{name} must be a number between {lo:g} and {hi:g}{unit}, "
+                         f"got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """An environment's options, checked (docs/learning.md, "Options")."""
+
+    task: str
+    params: RigParams
+    T_s: float
+    time_limit_s: float
+    randomize: float = 0.0
+    noise: float = 0.0
+    delay: bool = False
+    observation: str = "board"
+    tap_Ns: float = 0.0
+    fall_limit_deg: float = 30.0
+    h_max: float | None = None
+    reward: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def max_steps(self) -> int:
+        """Samples in an episode before it is truncated."""
+        return max(1, round(self.time_limit_s / self.T_s))
+
+    @property
+    def substep(self) -> float:
+        """Largest RK4 sub-step [s]: one per sample unless the rig's rules need more."""
+        return self.T_s if self.h_max is None else self.h_max
+
+    def config(self) -> Array:
+        """The kernel's settings row (:data:`pendolo.gym.kernel.CONFIG`)."""
+        weights = REWARDS[self.task] | self.reward
+        fall = self.fall_limit_deg * self.params.sensors.ticks_per_rev / 360.0
+        values = {"task": TASKS[self.task], "noise": self.noise, "delay": float(self.delay),
+                  "fall_ticks": fall, "max_steps": self.max_steps,
+                  "state_obs": float(self.observation == "state")} | weights
+        return np.array([values[name] for name in CONFIG], dtype=float)
+
+
+def settings(task: str, *, params: RigParams | None = None, T_s: float | None = None,
+             time_limit_s: float = 10.0, randomize: float = 0.0, noise: float = 0.0,
+             delay: bool = False, observation: str = "board", tap_Ns: float = 0.0,
+             fall_limit_deg: float = 30.0, h_max: float | None = None,
+             reward: dict[str, float] | None = None) -> Settings:
+    """Check an environment's options; InputError naming the option, rule and value."""
+    from pendolo.params import T_S_MAX, T_S_MIN
+
+    if params is None:
+        params = preset()
+    if not isinstance(params, RigParams):
+        raise InputError(f"params must be RigParams, got {type(params).__name__}")
+    T = params.timing.T_s if T_s is None else _number("T_s", T_s, T_S_MIN, T_S_MAX, " s")
+    if T != params.timing.T_s:
+        params = replace(params, timing=TimingParams(T_s=T))
+    if not isinstance(delay, bool):
+        raise InputError(f"delay must be True or False, got {delay!r}")
+    if observation not in ("board", "state"):
+        raise InputError(f"observation must be 'board' or 'state', got {observation!r}")
+    weights = dict(reward or {})
+    for key, value in weights.items():
+        if key not in REWARDS[task]:
+            raise InputError(f"reward has no weight {key!r}; expected one of "
+                             f"{', '.join(REWARDS[task])}")
+        weights[key] = _number(f"reward[{key!r}]", value, 0.0, 1e6)
+    return Settings(task, params, T, _number("time_limit_s", time_limit_s, T, 3600.0, " s"),
+                    _number("randomize", randomize, 0.0, 0.5), _number("noise", noise, 0.0,
+                                                                      100.0, " ticks"),
+                    delay, observation, _number("tap_Ns", tap_Ns, 0.0, 10.0, " N s"),
+                    _number("fall_limit_deg", fall_limit_deg, 0.1, 180.0, " deg"),
+                    None if h_max is None else _number("h_max", h_max, 1e-5, T, " s"),
+                    weights)
+
+
+def randomized(params: RigParams, fraction: float, rng: np.random.Generator) -> RigParams:
+    """``params`` with each of :data:`RANDOMIZED` times its own ``U(1 - f, 1 + f)``."""
+    if fraction == 0.0:
+        return params
+    sections = {}
+    for section, names in RANDOMIZED.items():
+        sec = getattr(params, section)
+        factors = rng.uniform(1.0 - fraction, 1.0 + fraction, size=len(names))
+        sections[section] = replace(sec, **{n: getattr(sec, n) * float(f)
+                                            for n, f in zip(names, factors, strict=True)})
+    return replace(params, **sections)
+
+
+class Rigs:
+    """The batch simulator's rows for ``n`` rigs, one rig per row.
+
+    With domain randomisation the rows are drawn from a pool of ``pool`` randomised rigs
+    made at :meth:`draw_pool` (so that a reset costs an index, not a rig's packing).
+    """
+
+    def __init__(self, s: Settings, n: int, pool: int) -> None:
+        self.settings, self.n, self.pool_size = s, n, pool
+        self._fill([s.params])
+        self.rows = np.zeros(n, dtype=np.int64)
+        self.C = np.repeat(self._C, n, axis=0)
+        self.nsub = np.repeat(self._nsub, n)
+        self.h = np.repeat(self._h, n)
+        self.sensors = np.repeat(self._sensors, n, axis=0)
+
+    def _fill(self, params: list[RigParams]) -> None:
+        s = self.settings
+        self.pool = params
+        self._C, self._nsub, self._h = rig_rows(params, s.T_s, h_max=s.substep)
+        self._sensors = sensor_rows(params, s.T_s)
+
+    def draw_pool(self, rng: np.random.Generator) -> None:
+        """A new pool of randomised rigs (nothing without domain randomisation)."""
+        s = self.settings
+        if s.randomize > 0.0:
+            self._fill([randomized(s.params, s.randomize, rng) for _ in range(self.pool_size)])
+
+    def assign(self, which: NDArray[np.intp], rng: np.random.Generator) -> None:
+        """Rigs ``which`` take fresh rows of the pool (domain randomisation)."""
+        if self.settings.randomize == 0.0 or which.size == 0:
+            return
+        rows = rng.integers(0, len(self.pool), size=which.size)
+        self.rows[which] = rows
+        self.C[which], self.nsub[which] = self._C[rows], self._nsub[rows]
+        self.h[which], self.sensors[which] = self._h[rows], self._sensors[rows]
+
+    def switch_delay_max(self) -> int:
+        return int(max(self._sensors[:, -1].max(), self.sensors[:, -1].max()))
+
+
+def start_states(s: Settings, rigs: Rigs, which: NDArray[np.intp],
+                 rng: np.random.Generator) -> Array:
+    """The first state of a new episode for rigs ``which``, shape ``(len(which), 5)``.
+
+    Balance: near upright, as the operator leaves the rig after calibrating it: ``x`` in
+    +-2 cm, ``phi`` in +-0.05 rad, ``x_dot`` in +-0.05 m/s, ``phi_dot`` in +-0.1 rad/s,
+    then a tap of up to ``tap_Ns`` either way (:func:`pendolo.physics.rig.rig_tap`).
+    Swing-up: hanging at rest (``phi = pi``), ``x`` in +-2 cm, ``phi`` within +-0.02 rad.
+    """
+    n = which.size
+    out = np.zeros((n, 5))
+    if s.task == "balance":
+        lo = np.array([-0.02, -0.05, -0.05, -0.1])
+        x, x_d, phi, phi_d = rng.uniform(lo, -lo, size=(n, 4)).T
+        out[:, 0], out[:, 1], out[:, 2], out[:, 3] = x, x_d, math.pi + phi, phi_d
+    else:
+        x, phi = rng.uniform([-0.02, -0.02], [0.02, 0.02], size=(n, 2)).T
+        out[:, 0], out[:, 2] = x, 2.0 * math.pi + phi
+    if s.tap_Ns > 0.0:
+        impulse = rng.uniform(-s.tap_Ns, s.tap_Ns, size=n)
+        rows = rigs.rows[which]
+        for row in np.unique(rows):
+            mine = rows == row
+            out[mine] = rig_tap(out[mine], impulse[mine], rigs.pool[int(row)])
+    return out
+
+
+def given_states(value: Any, n: int) -> Array:
+    """A reset's ``options["state"]``: ``n`` finite rig states, shape ``(n, 5)``."""
+    try:
+        states = np.array(value, dtype=float).reshape(n, 5)
+    except (TypeError, ValueError):
+        raise InputError(f"options['state'] must be {n} rig state(s) of 5 numbers (x, x_dot, "
+                         f"theta, theta_dot, i_a), got {value!r}") from None
+    if not np.all(np.isfinite(states)):
+        raise InputError("options['state'] must be finite numbers, got a NaN or infinity")
+    return states
+
+
+def observation_bounds(s: Settings) -> tuple[Array, Array]:
+    """The observation space's bounds: the cart between its stops (and a tick), the
+    switches 0 or 1, the rest unbounded (the rod's count runs on through turns)."""
+    x = s.params.sensors.x_stop + 0.01
+    inf = np.inf
+    high = np.array([x, inf, inf, inf, 1.0, 1.0])
+    low = np.array([-x, -inf, -inf, -inf, 0.0, 0.0])
+    return low, high
+
+

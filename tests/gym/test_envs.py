@@ -1,0 +1,290 @@
+"""The Gymnasium environments: API, seeding, observation, reward, episodes, vector, render."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import warnings
+from dataclasses import replace
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from gymnasium.vector import AutoresetMode
+
+import pendolo.gym
+from pendolo.errors import InputError
+from pendolo.params import preset
+from pendolo.physics.layout import RC, pack
+from pendolo.sim.integrate import RigStepper
+
+IDS = list(pendolo.gym.ENVIRONMENTS)
+UPRIGHT = [0.0, 0.0, math.pi, 0.0, 0.0]
+
+
+def _rollout(env: gym.Env, seed: int, actions: np.ndarray) -> np.ndarray:
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for a in actions:
+        obs, _, terminated, truncated, _ = env.step(a)
+        out.append(obs)
+        if terminated or truncated:
+            obs, _ = env.reset()
+            out.append(obs)
+    return np.array(out)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_check_env_passes(env_id: str) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")         # unbounded velocities, as CartPole's
+        check_env(gym.make(env_id).unwrapped, skip_render_check=True)
+        check_env(gym.make(env_id, render_mode="rgb_array").unwrapped)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_same_seed_same_actions_same_observations(env_id: str) -> None:
+    actions = np.random.default_rng(1).uniform(-1, 1, size=(400, 1)).astype(np.float32)
+    options = {"noise": 0.3, "randomize": 0.2, "delay": True}
+    first = _rollout(gym.make(env_id, **options), 7, actions)
+    again = _rollout(gym.make(env_id, **options), 7, actions)
+    other = _rollout(gym.make(env_id, **options), 8, actions)
+    np.testing.assert_array_equal(first, again)
+    assert first.shape != other.shape or not np.array_equal(first, other)
+
+
+def test_the_observation_is_what_the_board_reads() -> None:
+    env = gym.make("pendolo/Balance-v0").unwrapped
+    p = preset()
+    s = p.sensors
+    obs, _ = env.reset(seed=0, options={"state": [0.01, 0.2, math.pi + 0.03, -0.4, 0.0]})
+    x_count = math.floor(0.01 * s.ticks_per_m + 0.5)
+    phi_count = math.floor(0.03 * s.ticks_per_rad + 0.5)
+    assert obs[0] == pytest.approx(x_count / s.ticks_per_m, rel=1e-6)
+    assert obs[1] == pytest.approx(phi_count / s.ticks_per_rad, rel=1e-6)
+    assert obs[2] == obs[3] == 0.0                   # no reading before this one
+    obs2, *_ = env.step(np.array([0.3], dtype=np.float32))
+    state = env.state
+    x2 = math.floor(state[0] * s.ticks_per_m + 0.5)
+    phi2 = math.floor((state[2] - math.pi) * s.ticks_per_rad + 0.5)
+    assert (x2, phi2) != (x_count, phi_count)
+    assert obs2[0] == pytest.approx(x2 / s.ticks_per_m, rel=1e-6)
+    assert obs2[2] == pytest.approx((x2 - x_count) / s.ticks_per_m / p.timing.T_s, rel=1e-6)
+    assert obs2[3] == pytest.approx((phi2 - phi_count) / s.ticks_per_rad / p.timing.T_s,
+                                    rel=1e-6, abs=1e-9)
+    assert list(obs2[4:]) == [0.0, 0.0]
+    exact = gym.make("pendolo/Balance-v0", observation="state").unwrapped
+    exact.reset(seed=0, options={"state": [0.01, 0.2, math.pi + 0.03, -0.4, 0.0]})
+    obs3, *_ = exact.step(np.array([0.3], dtype=np.float32))
+    np.testing.assert_allclose(obs3[:4], [state[0], state[2] - math.pi, state[1], state[3]],
+                               rtol=1e-6)
+
+
+def test_one_step_is_the_rigs_sample_period() -> None:
+    # the default sub-step: one RK4 step per 5 ms sample, as stable_step allows; against
+    # the simulator's 1 ms sub-steps the state differs by far less than an encoder tick
+    p = preset()
+    env = gym.make("pendolo/SwingUp-v0", observation="state").unwrapped
+    fine = gym.make("pendolo/SwingUp-v0", observation="state", h_max=1e-3).unwrapped
+    start = {"state": [0.0, 0.0, 2 * math.pi - 0.3, 0.0, 0.0]}
+    env.reset(seed=0, options=start)
+    fine.reset(seed=0, options=start)
+    duty = 0.4 * np.sin(np.arange(400) * 0.05)
+    worst = 0.0
+    for u in duty:
+        env.step(np.array([u], dtype=np.float32))
+        fine.step(np.array([u], dtype=np.float32))
+        worst = max(worst, float(np.max(np.abs(env.state[:4] - fine.state[:4]))))
+    assert worst < 0.01 / p.sensors.ticks_per_rad          # a hundredth of a rod tick
+    # and the simulator's own stepper gives the fine run's first sample
+    ref = gym.make("pendolo/SwingUp-v0", observation="state", h_max=1e-3).unwrapped
+    ref.reset(seed=0, options=start)
+    ref.step(np.array([0.375], dtype=np.float32))       # a float32 exactly
+    stepper = RigStepper(p, p.timing.T_s)
+    np.testing.assert_allclose(ref.state, stepper.advance(np.array(start["state"]), 0.375),
+                               rtol=0, atol=1e-12)
+
+
+def test_balance_episode_ends_on_a_fall_and_at_the_time_limit() -> None:
+    env = gym.make("pendolo/Balance-v0", time_limit_s=0.05).unwrapped
+    env.reset(seed=0, options={"state": UPRIGHT})
+    flags = [env.step(np.zeros(1, dtype=np.float32))[2:4] for _ in range(10)]
+    assert flags[-1] == (False, True) and all(f == (False, False) for f in flags[:-1])
+    falling = gym.make("pendolo/Balance-v0").unwrapped
+    falling.reset(seed=0, options={"state": [0.0, 0.0, math.pi + 0.4, 2.0, 0.0]})
+    steps, terminated = 0, False
+    while not terminated:
+        _, _, terminated, truncated, _ = falling.step(np.zeros(1, dtype=np.float32))
+        steps += 1
+        assert not truncated
+    assert abs(falling.state[2] - math.pi) > math.radians(30)     # the supervisor's limit
+    assert steps < 100
+
+
+def test_episodes_end_at_the_rail() -> None:
+    for env_id in IDS:
+        env = gym.make(env_id).unwrapped
+        env.reset(seed=0, options={"state": [0.15, 1.0, math.pi, 0.0, 0.0]})
+        done = False
+        for _ in range(60):
+            obs, reward, done, _, _ = env.step(np.ones(1, dtype=np.float32))
+            if done:
+                break
+        assert done and (obs[5] == 1.0 or env.state[0] >= preset().sensors.x_stop), env_id
+        if env_id.endswith("SwingUp-v0"):
+            assert reward < -50.0                     # the rail's penalty
+
+
+def test_swingup_starts_hanging_and_pays_for_height() -> None:
+    env = gym.make("pendolo/SwingUp-v0").unwrapped
+    obs, info = env.reset(seed=3)
+    assert abs(obs[1] - math.pi) < 0.03 and abs(info["state"][3]) == 0.0   # phi = pi
+    _, hanging, *_ = env.step(np.zeros(1, dtype=np.float32))
+    env.reset(seed=3, options={"state": UPRIGHT})
+    _, upright, *_ = env.step(np.zeros(1, dtype=np.float32))
+    assert hanging < 0.01 < 0.99 < upright
+
+
+def test_reward_counts_the_duty_and_its_changes() -> None:
+    env = gym.make("pendolo/Balance-v0").unwrapped
+    env.reset(seed=0, options={"state": UPRIGHT})
+    _, still, *_ = env.step(np.zeros(1, dtype=np.float32))
+    env.reset(seed=0, options={"state": UPRIGHT})
+    _, pushed, *_ = env.step(np.array([0.5], dtype=np.float32))
+    w = pendolo.gym.core.REWARDS["balance"]
+    assert still == pytest.approx(w["alive"])
+    assert still - pushed == pytest.approx(w["duty"] * 0.25 + w["duty_change"] * 0.25,
+                                           rel=1e-3)
+
+
+def test_delay_applies_each_duty_one_sample_late() -> None:
+    late = gym.make("pendolo/Balance-v0", delay=True, observation="state").unwrapped
+    now = gym.make("pendolo/Balance-v0", observation="state").unwrapped
+    for env in (late, now):
+        env.reset(seed=0, options={"state": UPRIGHT})
+    late.step(np.ones(1, dtype=np.float32))
+    now.step(np.zeros(1, dtype=np.float32))
+    np.testing.assert_array_equal(late.state, now.state)        # the first duty waits
+    late.step(np.zeros(1, dtype=np.float32))
+    now.step(np.ones(1, dtype=np.float32))
+    np.testing.assert_array_equal(late.state, now.state)
+
+
+def test_domain_randomisation_moves_each_parameter_within_its_band() -> None:
+    env = gym.make("pendolo/Balance-v0", randomize=0.2).unwrapped
+    nominal = pack(preset())
+    rows = []
+    for seed in range(12):
+        env.reset(seed=seed)
+        rows.append(env._rigs.C[0].copy())
+    rows_a = np.array(rows)
+    for name in ("m", "L", "R_a", "V_max", "K"):
+        r = rows_a[:, RC[name]] / nominal[RC[name]]
+        assert np.all((r >= 0.8 - 1e-12) & (r <= 1.2 + 1e-12)) and np.ptp(r) > 0.05, name
+    assert np.all(rows_a[:, RC.g] == nominal[RC.g])                  # gravity stays
+
+
+def test_noise_jitters_the_counts() -> None:
+    env = gym.make("pendolo/Balance-v0", noise=2.0).unwrapped
+    env.reset(seed=0, options={"state": UPRIGHT})
+    seen = {float(env.step(np.zeros(1, dtype=np.float32))[0][1]) for _ in range(30)}
+    assert len(seen) > 2
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_make_vec_runs_the_vector_entry_point(env_id: str) -> None:
+    envs = gym.make_vec(env_id, num_envs=5, vectorization_mode="vector_entry_point")
+    assert envs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    obs, _ = envs.reset(seed=2)
+    assert obs.shape == (5, 6) and obs.dtype == np.float32
+    assert envs.observation_space.contains(obs)
+    for _ in range(20):
+        obs, reward, terminated, _, _ = envs.step(envs.action_space.sample())
+        assert obs.shape == (5, 6) and reward.shape == terminated.shape == (5,)
+    envs.close()
+
+
+def test_vector_is_the_single_environment_rig_by_rig() -> None:
+    rng = np.random.default_rng(4)
+    starts = np.array([[0.01 * k, 0.0, math.pi + 0.02 * (k - 1), 0.0, 0.0] for k in range(3)])
+    actions = rng.uniform(-0.5, 0.5, size=(200, 3, 1)).astype(np.float32)
+    envs = gym.make_vec("pendolo/Balance-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    obs, _ = envs.reset(seed=0, options={"state": starts})
+    seen = [obs]
+    for a in actions:
+        seen.append(envs.step(a)[0])
+    for k in range(3):
+        env = gym.make("pendolo/Balance-v0").unwrapped
+        mine = [env.reset(seed=0, options={"state": starts[k]})[0]]
+        for a in actions:
+            o, _, terminated, truncated, _ = env.step(a[k])
+            mine.append(o)
+            if terminated or truncated:
+                break
+        np.testing.assert_array_equal(np.array(mine), np.array(seen)[:len(mine), k])
+
+
+def test_next_step_autoreset() -> None:
+    envs = gym.make_vec("pendolo/Balance-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                        time_limit_s=0.02)
+    envs.reset(seed=0, options={"state": [UPRIGHT, UPRIGHT]})
+    push = np.array([[0.2], [0.2]], dtype=np.float32)
+    for _ in range(3):
+        _, _, _, truncated, _ = envs.step(push)
+        assert not truncated.any()
+    obs, reward, terminated, truncated, _ = envs.step(push)        # 4 samples: 20 ms
+    assert truncated.all() and not terminated.any()
+    obs, reward, terminated, truncated, _ = envs.step(push)        # the reset step
+    assert np.all(reward == 0.0) and not (terminated | truncated).any()
+    assert np.all(obs[:, 2:4] == 0.0)                              # a fresh start
+    assert np.all(np.abs(envs.unwrapped.state[:, 2] - math.pi) < 0.06)
+
+
+def test_render_draws_the_rig() -> None:
+    env = gym.make("pendolo/Balance-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    image = env.render()
+    assert image.shape == (400, 600, 3) and image.dtype == np.uint8
+    assert len(np.unique(image.reshape(-1, 3), axis=0)) > 10
+    envs = gym.make_vec("pendolo/SwingUp-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                        render_mode="rgb_array")
+    envs.reset(seed=0)
+    frames = envs.render()
+    assert len(frames) == 2 and frames[0].shape == (400, 600, 3)
+    env.close()
+    envs.close()
+
+
+def test_bad_options_are_one_line_errors() -> None:
+    with pytest.raises(InputError, match=r"randomize must be a number between 0 and 0\.5"):
+        gym.make("pendolo/Balance-v0", randomize=2.0)
+    with pytest.raises(InputError, match="observation must be 'board' or 'state'"):
+        gym.make("pendolo/Balance-v0", observation="pixels")
+    with pytest.raises(InputError, match="reward has no weight 'speed'"):
+        gym.make("pendolo/Balance-v0", reward={"speed": 1.0})
+    with pytest.raises(InputError, match="num_envs must be an integer"):
+        gym.make_vec("pendolo/Balance-v0", num_envs=0, vectorization_mode="vector_entry_point")
+    env = gym.make("pendolo/Balance-v0")
+    with pytest.raises(InputError, match="options\\['state'\\] must be 1 rig state"):
+        env.reset(options={"state": [1.0, 2.0]})
+
+
+def test_other_rigs_and_sample_periods() -> None:
+    p = preset()
+    heavy = replace(p, cartpole=replace(p.cartpole, F_c=0.1))       # dry friction: sub-steps
+    env = gym.make("pendolo/Balance-v0", params=heavy, T_s=0.002).unwrapped
+    env.reset(seed=0)
+    assert env.T_s == 0.002 and env._rigs.nsub[0] > 1
+    assert env.metadata["render_fps"] == 500
+
+
+def test_import_pendolo_without_gymnasium() -> None:
+    code = ("import sys; sys.modules['gymnasium'] = None\n"
+            "import pendolo, pendolo.sim.batch, pendolo.controllers.policy_file\n"
+            "try:\n    import pendolo.gym\nexcept ImportError:\n    print('no gym')\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "no gym"
