@@ -7,8 +7,9 @@ with ``+ - * /``, comparisons and ``int`` on floats only.
 
 The plant is the cart-pendulum driven by the motor through its force law (the thesis'
 equations of motion, ch. 6, with the rod's angle from hanging), integrated by RK4 in
-plain floats; the encoders are whole counts of it, the rod's from the hanging zero. The law runs inside the supervisor from START with the rod hanging,
-through the swing-up, the catch and the balance, and then through RESET.
+plain floats; the encoders are whole counts of it, the rod's from the hanging zero. The
+law runs inside the supervisor from START with the rod hanging, through the swing-up,
+the catch and the balance, and then through RESET.
 """
 
 # ruff: noqa: UP031

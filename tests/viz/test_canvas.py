@@ -95,7 +95,10 @@ def _calls(path: Path) -> list[str]:
 
 def test_the_library_never_touches_pyplot_or_the_backend_and_has_one_png_writer():
     calls = {str(p.relative_to(SRC)): _calls(p) for p in SRC.rglob("*.py")}
-    assert {p: c for p, c in calls.items() if "import pyplot" in c or "use" in c} == {}
+    # one window on a screen: the live plot of `pendolo rig monitor --plot`, a command's,
+    # which needs pyplot's interactive event loop (and never sets the backend)
+    assert {p: c for p, c in calls.items() if "import pyplot" in c or "use" in c} == {
+        "cli/rig.py": ["import pyplot"]}
     assert {p: c for p, c in calls.items() if "savefig" in c or "print_png" in c} == \
         {"viz/canvas.py": ["savefig"]}
 

@@ -179,6 +179,8 @@ class RigScene:
         ticks_per_rev = float(traj.meta.get("ticks_per_rev", params.sensors.ticks_per_rev))
         self.phi_sp = np.asarray(traj.phi_setpoint_ticks, dtype=float) * (
             2.0 * math.pi / ticks_per_rev)
+        self.has_setpoint = "phi_setpoint_ticks" in traj.telemetry
+        """Whether the law has an angle setpoint to draw (the cascade's; not the LQG's)."""
         self._static(params, annotate)
         self._moving()
         if legend:
@@ -221,7 +223,9 @@ class RigScene:
                               edgecolor="0.2", lw=1.0, zorder=4, label="cart")
         ax.add_patch(self.cart)
         (self.ghost,) = ax.plot([], [], color=GHOST_COLOR, lw=4, alpha=0.35,
-                                solid_capstyle="round", zorder=5, label="setpoint")
+                                solid_capstyle="round", zorder=5,
+                                label="setpoint" if self.has_setpoint else None)
+        self.ghost.set_visible(self.has_setpoint)
         (self.rod,) = ax.plot([], [], color=ROD_COLOR, lw=3, solid_capstyle="round",
                               zorder=6, label=f"rod, 2L = {self.length:g} m")
         self.rod.set_gid("rod")
@@ -246,8 +250,9 @@ class _Traces:
         self.series = ((ax_phi, np.degrees(traj.phi_unwrapped), ROD_COLOR),
                        (ax_x, 100.0 * np.asarray(traj.x), "tab:green"))
         self.lines, self.dots = [], []
-        ax_phi.plot(self.t, np.degrees(scene.phi_sp), color=GHOST_COLOR, lw=0.8, alpha=0.6,
-                    label="setpoint")
+        if scene.has_setpoint:
+            ax_phi.plot(self.t, np.degrees(scene.phi_sp), color=GHOST_COLOR, lw=0.8,
+                        alpha=0.6, label="setpoint")
         for ax, y, color in self.series:
             ax.plot(self.t, y, color="0.8", lw=0.8)
             (line,) = ax.plot([], [], color=color, lw=1.2)
