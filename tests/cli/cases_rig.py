@@ -6,9 +6,22 @@ pseudo-terminal nobody serves, so ``--timeout 0.3`` ends it quickly).
 
 from __future__ import annotations
 
+from pendolo.controllers.policy_file import PolicyFile, policy_bytes
+from pendolo.params import preset
+
 from .cases import Case, case
 
 SEND = ("rig", "send", "--port")
+
+
+def _policy(hidden: int) -> bytes:
+    """A policy file for the thesis' rig with ``hidden`` units (zero weights)."""
+    s = preset().sensors
+    layers = [([[0.0] * 6] * hidden, [0.0] * hidden), ([[0.0] * hidden], [0.0])]
+    return policy_bytes(PolicyFile(env="pendolo/Balance-v0", T_s=0.005,
+                                   m_per_tick=1.0 / s.ticks_per_m,
+                                   rad_per_tick=1.0 / s.ticks_per_rad, scale=[1.0] * 6,
+                                   tau_f=[0.0] * 3, duty_limit=1.0, layers=layers))
 
 CASES: list[Case] = [
     case(*SEND, "/nonexistent", "start", expect="--port '/nonexistent': no such port"),
@@ -32,6 +45,14 @@ CASES: list[Case] = [
          expect="--gains and --controller: give one"),
     case("rig", "set", "--port", "/nonexistent", "--controller", "swing",
          expect="--controller: controller spec 'swing': unknown law 'swing'"),
+    case("rig", "set", "--port", "/nonexistent", "--controller", "policy:big.npz",
+         files={"big.npz": _policy(200)},     # 15 + 2 + 200 x 7 + 201 floats
+         expect="--controller policy:big.npz: the policy law takes 1618 floats and the "
+                "board stages at most 1024: make it smaller"),
+    case("rig", "virtual", "--controller", "policy:big.npz", files={"big.npz": _policy(200)},
+         expect="the policy law takes 1618 floats and the board stages at most 1024"),
+    case("rig", "set", "--port", "/nonexistent", "--controller", "policy:ok.npz",
+         files={"ok.npz": _policy(16)}, expect="--port '/nonexistent': no such port"),
     case("rig", "set", "--port", "/nonexistent", "--rate", "70000",
          expect="--rate must be >= 0 and <= 65535, got 70000"),
     case("rig", "set", "--port", "/nonexistent", "--ts", "0.5",

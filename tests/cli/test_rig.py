@@ -39,6 +39,7 @@ class Virtual:
     def __init__(self, proc: subprocess.Popen[str], link: Path) -> None:
         self.proc, self.link = proc, link
         self.stderr = ""
+        self.announcement = ""
 
     def stop(self, sig: int = signal.SIGTERM) -> int:
         self.proc.send_signal(sig)
@@ -60,6 +61,7 @@ def virtual_rig(tmp_path: Path, *extra: str) -> Iterator[Virtual]:
         assert line.startswith(f"pendolo rig virtual: {link} -> /dev/"), (
             line + (proc.stderr.read() if proc.poll() is not None and proc.stderr else ""))
         assert link.is_symlink()
+        rig.announcement = line
         yield rig
     finally:
         if proc.poll() is None:
@@ -164,3 +166,51 @@ def test_a_minute_at_the_full_telemetry_rate_loses_no_frame(tmp_path: Path) -> N
     assert "0 frames dropped for a slow client" in summary
     print(f"soak: {doc['telemetry_frames']} frames in {doc['wall_s']:.1f} s, "
           f"{doc['lost_frames']} lost, {doc['crc_errors']} CRC errors; {summary}")
+
+
+def rows(path: Path) -> list[dict[str, str]]:
+    """A rig log's rows, by column (its comment lines skipped)."""
+    lines = [line for line in path.read_text().splitlines() if not line.startswith("#")]
+    header = lines[0].split(",")
+    return [dict(zip(header, line.split(","), strict=True)) for line in lines[1:]]
+
+
+def idle_pose(link: str, tmp_path: Path) -> tuple[str, int, int, float]:
+    """A short log of a board left alone: its law, the raw counts, the last time."""
+    doc = json.loads(ok(pendolo("rig", "log", "--port", link, "--duration", "0.3", "--json",
+                                cwd=tmp_path)))
+    final = doc["final"]
+    assert final["mode"] == "IDLE" and final["duty"] == 0.0
+    return doc["law"], final["x_ticks"], final["phi_ticks"], final["t"]
+
+
+@pytest.mark.slow
+def test_a_swingup_starts_hanging_and_balances_within_15_s(tmp_path: Path) -> None:
+    # the raw rod count is 0 upright and -1000 hanging (half a turn of 2000 ticks)
+    with virtual_rig(tmp_path, "--controller", "swingup") as rig:
+        link = str(rig.link)
+        assert "law swingup" in rig.announcement and "the rod hanging at rest" in rig.announcement
+        law, x, phi, t_idle = idle_pose(link, tmp_path)
+        assert (law, x, phi) == ("swingup", 0, -1000)
+        ok(pendolo("rig", "send", "--port", link, "start", cwd=tmp_path))
+        doc = json.loads(ok(pendolo("rig", "log", "--port", link, "--duration", "15", "-o",
+                                    "swing.csv", "--json", cwd=tmp_path)))
+        assert (doc["lost_frames"], doc["crc_errors"], doc["framing_errors"]) == (0, 0, 0)
+        run = rows(tmp_path / "swing.csv")
+        modes = [r["mode"] for r in run]
+        assert {"SWING_UP", "CATCH", "BALANCE"} <= set(modes) and modes[-1] == "BALANCE"
+        t_balance = float(run[modes.index("BALANCE")]["t"])
+        assert t_balance - t_idle <= 15.0           # of the board's clock, START in between
+        upright = [abs((int(r["phi_ticks"]) + 1000) % 2000 - 1000) for r in run[-200:]]
+        assert max(upright) <= 3                    # the last second: up, half a turn round
+        # RESET hangs it again; the law changed outside RUN puts the rod where it starts
+        ok(pendolo("rig", "send", "--port", link, "reset", cwd=tmp_path))
+        assert idle_pose(link, tmp_path)[:3] == ("swingup", 0, -1000)
+        ok(pendolo("rig", "set", "--port", link, "--gains", "tuned", cwd=tmp_path))
+        assert idle_pose(link, tmp_path)[:3] == ("cascade", 0, 0)
+        assert ok(pendolo("rig", "set", "--port", link, "--controller", "swingup",
+                          cwd=tmp_path)) == "law: swingup loaded from 89 floats\n"
+        assert idle_pose(link, tmp_path)[:3] == ("swingup", 0, -1000)
+        assert rig.stop() == 0
+    print(f"swing-up: BALANCE {t_balance - t_idle:.2f} s of the board's clock after the "
+          f"idle log (START between), {doc['telemetry_frames']} frames")

@@ -50,9 +50,13 @@ class Bench:
         return next(a for a in acks if a[0] == seq)
 
     def command(self, msg_type: int, body: bytes = b"") -> tuple[int, str]:
-        """Send, serve (one sample), and return the acknowledgement's code and reason."""
+        """Send, serve (one sample, more while the board has not read all that was sent:
+        it serves SERVICE_BYTES a sample), and return the acknowledgement's code and
+        reason."""
         seq = self.send(msg_type, body)
         self.run(1)
+        while self.fw.backlog or self.link.inbox:
+            self.run(1)
         _, _, code, reason = self.ack(seq)
         return code, reason
 
@@ -72,3 +76,38 @@ class Bench:
         assert self.command(proto.REQUEST_INFO)[0] == proto.ACK_OK
         return next(proto.unpack_info(b) for t, _, b in reversed(self.frames)
                     if t == proto.INFO)
+
+
+def record_counts(law: Any, scenario: str = "hanging", samples: int = 3000,
+                  params: RigParams | None = None) -> list[tuple[int, int]]:
+    """The counts ``law`` is stepped with in a closed-loop run of the supervisor around
+    it on the simulated rig (the calibrated ``(x, phi)`` of every sample in RUN)."""
+    from pendolo.controllers.supervisor import Supervisor
+    from pendolo.sim.sampled import SampledRig
+
+    params = params if params is not None else preset()
+    counts: list[tuple[int, int]] = []
+    step = law.step
+
+    def recording(x: int, phi: int) -> float:
+        counts.append((x, phi))
+        return float(step(x, phi))
+
+    law.step = recording
+    sup = Supervisor(law, params)
+    rig = SampledRig(params)
+    m = rig.reset(scenario)
+    for _ in range(samples):
+        m, _ = rig.advance(sup.step(m))
+    del law.step
+    return counts
+
+
+def duties(law: Any, counts: list[tuple[int, int]]) -> tuple[list[float], list[str]]:
+    """``law`` reset and stepped with ``counts``: its duties, and its mode after each."""
+    law.reset()
+    out, modes = [], []
+    for x, phi in counts:
+        out.append(law.step(x, phi))
+        modes.append(getattr(law, "mode", None))
+    return out, modes

@@ -277,7 +277,7 @@ def test_the_lqg_balances_and_refuses_another_period() -> None:
     (0x7F, b"", UNKNOWN, "unknown command type 0x7f"),
     (proto.START, b"x", INVALID, "this command takes no body, got 1 bytes"),
     (proto.LAW, proto.pack_law("swing", 3), UNKNOWN, "unknown law 'swing'; the board has "
-                                                     "cascade, lqg"),
+                                                     "cascade, lqg, policy, swingup"),
     (proto.LAW, proto.pack_law("cascade", 11), INVALID, "needs 11 floats, 0 are staged"),
     (proto.PARAMS, proto.pack_params(5, [1.0]), INVALID, "offset 5 leaves a gap after 0"),
     (proto.PARAMS, b"\x00", INVALID, "PARAMS body must be 2 + 4 n bytes"),
@@ -338,8 +338,8 @@ def test_a_law_the_table_lacks_is_named() -> None:
     class Other(Law):
         pass
 
-    with pytest.raises(ValueError, match=r"the board's law table \(cascade, lqg\) has no entry "
-                                         "for Other"):
+    with pytest.raises(ValueError, match=r"the board's law table \(cascade, lqg, policy, "
+                                         r"swingup\) has no entry for Other"):
         describe(Other())
 
 

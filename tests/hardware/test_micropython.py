@@ -172,6 +172,49 @@ def test_the_main_loop_replayed_under_micropython_gives_the_same_bytes(
     assert sum(1 for t in tel if t[6] & proto.FLAG_STOPPED) > 0
 
 
+# ---------------------------------------------------------------- the law table
+
+
+def laws_script(tmp_path: Path) -> tuple[Path, list[tuple[str, list[float]]], int]:
+    """A script that builds the swing-up and a policy from their floats (as the wire
+    carries them, f32 bytes) and steps them on recorded counts, printing every duty."""
+    from .bench import record_counts
+    from .test_laws import policy_file
+
+    counts = record_counts(build("swingup").law, samples=1200)   # swing, catch, balance
+    laws = [describe(build("swingup").law), describe(policy_file((16,), seed=4).law())]
+    wire = [(name, binascii.hexlify(struct.pack(f"<{len(v)}f", *v)).decode())
+            for name, v in laws]
+    script = tmp_path / "laws.py"
+    script.write_text(
+        "import binascii, struct\n"
+        "from pendolo.hardware.firmware import RigConfig\n"
+        "from pendolo.hardware.laws import LAWS\n"
+        f"COUNTS = {counts!r}\n"
+        f"WIRE = {wire!r}\n"
+        "for name, data in WIRE:\n"
+        "    raw = binascii.unhexlify(data)\n"
+        "    law = LAWS[name].make(list(struct.unpack('<%df' % (len(raw) // 4), raw)),"
+        " RigConfig())\n"
+        "    modes = {}\n"
+        "    for x, phi in COUNTS:\n"
+        "        d = law.step(x, phi)\n"
+        "        modes[getattr(law, 'mode', None)] = 1\n"
+        "        print(name, binascii.hexlify(struct.pack('<d', d)).decode())\n"
+        "    print(name, 'modes', ' '.join(sorted(str(m) for m in modes)))\n"
+        "print('done')\n", encoding="utf-8")
+    return script, laws, len(counts)
+
+
+def test_the_swingup_and_a_policy_from_the_table_run_alike(node: str, tmp_path: Path) -> None:
+    script, laws, samples = laws_script(tmp_path)
+    lines = same_lines(node, script, tmp_path)
+    assert lines[-1] == "done" and len(lines) == 2 * (samples + 1) + 1
+    assert "swingup modes BALANCE CATCH SWING_UP" in lines
+    for name, _ in laws:
+        assert len({line for line in lines if line.startswith(name + " ")}) > 100
+
+
 # ---------------------------------------------------------------- the board's program
 
 

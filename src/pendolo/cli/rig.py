@@ -73,13 +73,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                                    "real time, speaking the protocol on a pseudo-terminal, "
                                    "until Ctrl-C or SIGTERM. The rig starts as the operator "
                                    "leaves it (thesis ch. 17): the rod held upright, the cart "
-                                   "centred, IDLE; START calibrates and the hand lets go.")
+                                   "centred, IDLE; START calibrates and the hand lets go. For "
+                                   "a law that starts hanging (a swing-up) the rod hangs at "
+                                   "rest instead, and loading a law puts the rod where it "
+                                   "starts.")
     p.add_argument("--link", metavar="PATH",
                    help="make PATH a symbolic link to the pseudo-terminal (removed at the "
                         "end); without it, the device's name is printed")
     _controller_options(p, "cascade:tuned")
     p.add_argument("--tilt", type=float, default=2.0, metavar="DEG",
-                   help="the rod's tilt when the hand lets go [deg], within +-20 (default 2)")
+                   help="the rod's tilt when the hand lets go [deg], within +-20 (default 2); "
+                        "a hanging rod is let go at rest")
     p.add_argument("--noise", type=float, default=0.0, metavar="TICKS",
                    help="encoder edge jitter [ticks], 0 to 100 (default 0)")
     p.add_argument("--seed", type=int, default=0, metavar="N",
@@ -164,10 +168,12 @@ def _spec(args: argparse.Namespace, default: str | None) -> str | None:
     return args.controller if args.controller is not None else default
 
 
-def _law(args: argparse.Namespace, spec: str, params: Any) -> tuple[str, list[float]]:
-    """The law a spec names, as the board's table takes it; errors name the option."""
+def _law(args: argparse.Namespace, spec: str, params: Any) -> tuple[str, list[float], bool]:
+    """The law a spec names, as the board's table takes it, and whether it starts from the
+    rod hanging; errors name the option."""
     from pendolo.controllers.build import build
-    from pendolo.hardware.laws import describe
+    from pendolo.hardware.firmware import MAX_STAGED
+    from pendolo.hardware.laws import describe, starts_hanging
 
     if args.gains is not None:
         load_gains_option(args.gains)            # "--gains must be ..."
@@ -176,10 +182,14 @@ def _law(args: argparse.Namespace, spec: str, params: Any) -> tuple[str, list[fl
     except InputError as exc:
         raise InputError(f"--controller: {exc}") from None
     try:
-        return describe(controller.law)
+        name, values = describe(controller.law)
     except ValueError as exc:                    # a law the board's table does not have yet
         raise InputError(f"--controller {spec}: {exc} (docs/hardware.md, \"The law table\")"
                          ) from None
+    if len(values) > MAX_STAGED:
+        raise InputError(f"--controller {spec}: the {name} law takes {len(values)} floats "
+                         f"and the board stages at most {MAX_STAGED}: make it smaller")
+    return name, values, starts_hanging(controller.law)
 
 
 def _open(args: argparse.Namespace) -> Any:
@@ -192,6 +202,7 @@ def _open(args: argparse.Namespace) -> Any:
 
 
 def _virtual(args: argparse.Namespace) -> int:
+    from pendolo.hardware.protocol import as_sent
     from pendolo.hardware.virtual import run_virtual
 
     check_number("--tilt", args.tilt, lo=-20.0, hi=20.0, unit="deg")
@@ -205,15 +216,18 @@ def _virtual(args: argparse.Namespace) -> int:
     params = load(args)
     spec = _spec(args, "cascade:tuned")
     assert spec is not None
-    name, values = _law(args, spec, params)
+    name, values, hanging = _law(args, spec, params)
+    rest = "hanging at rest" if hanging else "held upright"
 
     def announce(device: str) -> None:
         where = f"{args.link} -> {device}" if args.link else device
         print(f"pendolo rig virtual: {where}; law {spec}, T_s = "
-              f"{1e3 * params.timing.T_s:g} ms; IDLE, the rod held upright; Ctrl-C stops",
+              f"{1e3 * params.timing.T_s:g} ms; IDLE, the rod {rest}; Ctrl-C stops",
               flush=True)
 
-    run_virtual({"law": name, "values": values}, params, args.link, tilt_deg=args.tilt,
+    # the law as a board holds it after `rig set`: each number rounded to the wire's f32
+    run_virtual({"law": name, "values": as_sent(values)}, params, args.link,
+                tilt_deg=args.tilt,
                 seed=args.seed, noise=args.noise, duration=args.duration, announce=announce)
     return 0
 
@@ -250,7 +264,8 @@ def _set(args: argparse.Namespace) -> int:
         if args.ts is not None:
             done["ts"] = link.command(proto.PERIOD, proto.pack_period(args.ts)).reason
         if law is not None:
-            done["law"] = link.load_law(*law).reason
+            name, values, _ = law
+            done["law"] = link.load_law(name, values).reason
         if args.rate is not None:
             done["rate"] = link.command(proto.RATE, proto.pack_rate(args.rate)).reason
     if args.json:

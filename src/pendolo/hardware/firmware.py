@@ -29,6 +29,8 @@ The hardware layer ``hw`` is any object with these methods
     set_period(T_s)        the loop's new sample period [s]
     repl                   True if the layer can hand the serial link back to a REPL ...
     leave()                ... which leave() does, after the loop has stopped
+    pose(hanging)          optional: the law just loaded starts from the rod hanging (True)
+                           or held upright (False); a simulated operator puts the rod there
 
 Host START and RESET go through ``hw.press`` so that a simulated operator can act on them
 (the virtual rig's hand lets go of the rod after START, puts it back at RESET). A START
@@ -52,10 +54,11 @@ __all__ = ["FIRMWARE_VERSION", "MAX_STAGED", "SERVICE_BYTES", "T_S_RANGE", "Firm
 
 FIRMWARE_VERSION = "pendolo-fw 1"
 MAX_STAGED = 1024
+"""Most floats the board stages for a law (an LQG with 20 states needs 546, the swing-up
+89, a policy of 64 hidden units 530), 18 PARAMS frames."""
 SERVICE_BYTES = 512
 """Most bytes from the host served between two samples (two full frames and more; the
 UART brings about 460 in a 5 ms sample at 921 600 baud); the rest waits for the next."""
-"""Most floats the board stages for a law (an LQG with 20 states needs 546)."""
 T_S_RANGE = (1e-4, 0.1)
 """The sample periods [s] the PERIOD command accepts (as ``timing.T_s``)."""
 _RUNNING = (CALIBRATE, RUN)
@@ -220,7 +223,8 @@ class Firmware:
         if mode in names:
             return names.index(mode)
         if len(names) < 250:
-            names.append(mode)               # a law's own mode: INFO names it
+            names.append(mode)               # a law's own mode: INFO names it, sent now,
+            self._send_info()                # ahead of the first telemetry that has it
             return len(names) - 1
         return 255
 
@@ -253,7 +257,7 @@ class Firmware:
         else:
             try:
                 code, reason = handler(body)
-            except (ValueError, TypeError) as exc:
+            except (ValueError, TypeError, OverflowError, ZeroDivisionError) as exc:
                 code, reason = proto.ACK_INVALID, str(exc)
         self.send(proto.ACK, proto.pack_ack(seq, msg_type, code, reason[:200]))
 
@@ -267,9 +271,12 @@ class Firmware:
 
     def _info(self, body):
         self._empty(body)
-        self.send(proto.INFO, proto.pack_info(self.rig.T_s, self.divider, self.log_capacity,
-                                      self.law_name, self.names, self.mode_names))
+        self._send_info()
         return proto.ACK_OK, FIRMWARE_VERSION
+
+    def _send_info(self):
+        self.send(proto.INFO, proto.pack_info(self.rig.T_s, self.divider, self.log_capacity,
+                                              self.law_name, self.names, self.mode_names))
 
     def _start(self, body):
         self._empty(body)
@@ -328,10 +335,13 @@ class Firmware:
     def load(self, name, values, rig=None):
         """Build the law ``name`` from ``values`` and put it under a new supervisor (IDLE).
 
-        Raises ValueError or TypeError (and changes nothing) if the law refuses them.
+        Raises ValueError or TypeError (and changes nothing) if the law refuses them. A
+        hardware layer with a ``pose`` method is told where the law starts (hanging or
+        upright).
         """
         rig = self.rig if rig is None else rig
-        law = self.laws[name].make(list(values), rig)
+        entry = self.laws[name]
+        law = entry.make(list(values), rig)
         fall, stall_duty, stall_samples, calibration = self.safety
         sup = Supervisor(law, ticks_per_rev=rig.ticks_per_rev, fall_limit_deg=fall,
                          stall_duty=stall_duty, stall_samples=stall_samples,
@@ -341,6 +351,9 @@ class Firmware:
         self.law_values = list(values)
         self.names = sorted(law.telemetry)
         self.start_pending = False
+        pose = getattr(self.hw, "pose", None)
+        if pose is not None:
+            pose(entry.hanging(law))
 
     def _rate(self, body):
         self.divider = proto.unpack_rate(body)

@@ -38,7 +38,7 @@ __all__ = [
     "FLAG_LEFT", "FLAG_RESET", "FLAG_RIGHT", "FLAG_START", "FLAG_STOPPED", "INFO", "LAW",
     "LOG", "LOG_END", "LOG_RECORD", "LOG_RECORDS_PER_FRAME", "MAX_PAYLOAD", "PARAMS",
     "PARAMS_PER_FRAME", "PERIOD", "RATE", "REPL", "REQUEST_INFO", "REQUEST_LOG", "RESET",
-    "START", "STOP", "TELEMETRY", "VERSION", "Decoder", "cobs_decode", "cobs_encode",
+    "START", "STOP", "TELEMETRY", "VERSION", "Decoder", "as_sent", "cobs_decode", "cobs_encode",
     "crc16", "encode_frame", "pack_ack", "pack_info", "pack_law", "pack_log",
     "pack_log_end", "pack_params", "pack_period", "pack_rate", "pack_record_into",
     "pack_telemetry", "unpack_ack", "unpack_info", "unpack_law", "unpack_log",
@@ -443,6 +443,18 @@ def pack_params(offset, values):
     for i, value in enumerate(values):
         struct.pack_into("<f", body, 2 + 4 * i, _f32(value))
     return bytes(body)
+
+
+def as_sent(values):
+    """``values`` as the board receives them in PARAMS frames: each rounded to f32.
+
+    >>> as_sent([0.1, 2.0])
+    [0.10000000149011612, 2.0]
+    """
+    out = []
+    for value in values:
+        out.append(struct.unpack("<f", struct.pack("<f", _f32(value)))[0])
+    return out
 
 
 def unpack_params(body):

@@ -65,6 +65,11 @@ class Recorder:
     def set_period(self, T_s):
         self.hw.set_period(T_s)
 
+    def pose(self, hanging):
+        pose = getattr(self.hw, "pose", None)
+        if pose is not None:
+            pose(hanging)
+
     def leave(self):
         self.hw.leave()
 

@@ -15,6 +15,12 @@ upright by hand, the cart at the rail's centre; START calibrates and, as the sup
 enters RUN, the hand lets go with a small tilt (``tilt_deg``, 2 degrees as the ``start``
 scenario). RESET brings the hand back: the rod upright and the cart centred again, ready
 for the next START; a START with the rod already let go (after STOP) does the same first.
+
+A swing-up starts from the other rest (the ``hanging`` scenario): when the firmware loads
+a law that starts hanging (:meth:`SimulatedHardware.pose`), the operator leaves the rod
+hanging at rest with the cart centred, and RESET puts it back there; loading a law that
+starts upright brings the hand back to hold the rod up. The tilt is for the upright start
+only: a hanging rod is let go at rest.
 """
 
 from __future__ import annotations
@@ -27,7 +33,10 @@ from pendolo.params import RigParams, TimingParams, preset
 from pendolo.sim.sampled import SampledRig
 from pendolo.sim.scenarios import Scenario
 
-__all__ = ["Clock", "Link", "MemoryLink", "SimulatedHardware", "rig_config"]
+__all__ = ["HANGING", "Clock", "Link", "MemoryLink", "SimulatedHardware", "rig_config"]
+
+HANGING = Scenario("hanging", idle_s=math.inf, hanging=True)
+"""The rest a swing-up starts from: the rod hanging at rest, START by the host only."""
 
 
 class Link(Protocol):
@@ -107,7 +116,8 @@ class SimulatedHardware:
         self.params = params if params is not None else preset()
         self.link: Link = link if link is not None else MemoryLink()
         self.clock = clock
-        self.scenario = Scenario(f"tilt:{tilt_deg:g}", idle_s=math.inf, tilt_deg=tilt_deg)
+        self.upright = Scenario(f"tilt:{tilt_deg:g}", idle_s=math.inf, tilt_deg=tilt_deg)
+        self.scenario = self.upright
         self.seed, self.noise = seed, noise
         self.duty = 0.0
         self._make_rig(self.params.timing.T_s)
@@ -139,10 +149,18 @@ class SimulatedHardware:
     def press(self, start: bool = False, reset: bool = False) -> None:
         """START or RESET from the host; the simulated hand acts on them."""
         if reset or (start and not self.rig.held):
-            self._m = self.rig.reset(self.scenario)      # rod upright, cart centred, held
+            self._m = self.rig.reset(self.scenario)      # rod at its rest, cart centred
             self._reset = self._reset or reset
         if start:
             self.rig.press(start=True)                   # let go after the calibration
+
+    def pose(self, hanging: bool) -> None:
+        """A law that starts hanging (or upright) was loaded: the rod put there, at rest,
+        the cart centred, if it is not the rest the rig was left in."""
+        if hanging == self.scenario.hanging:
+            return
+        self.scenario = HANGING if hanging else self.upright
+        self._m = self.rig.reset(self.scenario)
 
     def receive(self) -> bytes:
         return self.link.receive()
