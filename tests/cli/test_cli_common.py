@@ -12,7 +12,9 @@ from pendolo.cli import NEGATIVE_NUMBER, build_parser, main, parse
 from pendolo.params import fields_of, preset
 
 # Extra arguments a command needs besides --params to get as far as loading them.
-EXTRA_ARGS: dict[str, list[str]] = {"identify": ["motor", "--csv", "x.csv"]}
+EXTRA_ARGS: dict[str, list[str]] = {"identify": ["motor", "--csv", "x.csv"],
+                                    "learn": ["-o", "policy.npz"],
+                                    "rig": ["virtual", "--link", "rig.link"]}
 
 
 def command_names():

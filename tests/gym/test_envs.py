@@ -288,3 +288,47 @@ def test_import_pendolo_without_gymnasium() -> None:
                           timeout=120, check=False)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "no gym"
+
+
+def test_turned_sines_are_libms_within_4e_16() -> None:
+    # the angle-addition step of the environments' RK4 against libm, over the angles a
+    # rig visits and every increment up to the formula's limit (both signs)
+    from numba import njit
+
+    from pendolo.sim.kernel import TURN_MAX, Turn, _turned
+
+    turn = njit(lambda s0, c0, a, b: _turned(Turn(s0, c0), a, b))
+    rng = np.random.default_rng(3)
+    worst = 0.0
+    for theta0, d in zip(rng.uniform(-10.0, 10.0, 4000),
+                         rng.uniform(-TURN_MAX, TURN_MAX, 4000), strict=True):
+        theta = theta0 + d
+        got = turn(math.sin(theta0), math.cos(theta0), theta0, theta)
+        worst = max(worst, abs(got.sin - math.sin(theta)), abs(got.cos - math.cos(theta)))
+    assert worst < 4e-16
+    far = turn(math.sin(1.0), math.cos(1.0), 1.0, 1.5)               # libm beyond the limit
+    assert (far.sin, far.cos) == (math.sin(1.5), math.cos(1.5))
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_the_turned_rk4_reads_the_simulators_ticks(env_id: str) -> None:
+    # 10^4 steps of 64 rigs with random duties and autoresets: the environments' RK4
+    # (one libm sine and cosine per step) and the simulator's give the same observations
+    # (whole ticks, switches) and episode ends; the states (and the rewards, which read
+    # them) within 1e-9, a millionth of a tick (seen: 5e-12 at most)
+    n = 64
+    actions = np.random.default_rng(5).uniform(-1, 1, size=(10_000, n, 1)).astype(np.float32)
+    fast, exact = (gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+                   for _ in range(2))
+    exact.unwrapped._turned = False
+    fast.reset(seed=11)
+    exact.reset(seed=11)
+    ends = 0
+    for a in actions:
+        got, want = fast.step(a), exact.step(a)
+        for k in (0, 2, 3):
+            np.testing.assert_array_equal(got[k], want[k])
+        np.testing.assert_allclose(got[1], want[1], rtol=0, atol=1e-9)
+        ends += int(np.sum(got[2] | got[3]))
+        assert np.max(np.abs(fast.unwrapped.state - exact.unwrapped.state)) < 1e-9
+    assert ends > 50                                   # the episodes did end and reset

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from pendolo.cli._common import add_json, outputs, print_json
+from pendolo.cli._common import add_json, load, outputs, print_json
 from pendolo.errors import InputError
 
 NAME = "learn"
@@ -46,6 +46,7 @@ def _check(args: argparse.Namespace) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    params = load(args)
     _check(args)
     plan = outputs(args, inputs=())
     output = plan.file("-o", args.output, suffixes=(".npz",))
@@ -53,7 +54,8 @@ def run(args: argparse.Namespace) -> int:
     from pendolo.controllers.policy_file import policy_bytes
     from pendolo.gym.learn import learn
 
-    result = learn(args.env, budget_s=args.budget_s, seed=args.seed, hidden=args.hidden)
+    result = learn(args.env, budget_s=args.budget_s, seed=args.seed, hidden=args.hidden,
+                   params=params)
     plan.add(output, policy_bytes(result.policy))
     written = plan.commit()
     if args.json:

@@ -61,6 +61,7 @@ class RigEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._flags = np.zeros((2, 1), dtype=np.bool_)
         self._no = np.zeros(1, dtype=np.bool_)
         self._yes = np.ones(1, dtype=np.bool_)
+        self._turned = True          # False: the simulator's RK4 (tests/gym compares)
         self._frame: Any = None
         self._started = False
 
@@ -96,7 +97,7 @@ class RigEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         out = np.empty((1, 6), dtype=np.float32)
         step_serial(self._W, self._hist, rigs.C, rigs.nsub, rigs.h, rigs.sensors, self.T_s,
                     self._config, self._action, reset, start, self._normals, out,
-                    self._reward, flags[0], flags[1])
+                    self._reward, flags[0], flags[1], self._turned)
         return out[0]
 
     @property

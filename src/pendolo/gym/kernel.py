@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from pendolo.sim import batch as _batch
 from pendolo.sim.batch import (
     S_DELAY,
     S_PHASE,
@@ -48,86 +49,103 @@ CONFIG = ("task", "noise", "delay", "fall_ticks", "max_steps", "state_obs", "ali
  K_RAIL) = range(len(CONFIG))
 
 
-def _read(w: Any, hist: Any, sn: Any, k: int, lo: float, hi: float, near: bool,
-          normals: Any, noise: float) -> Any:
-    """The encoders and switches of one rig at its sample ``k``: ``(left, right)``."""
-    nx, nphi = (normals[0], normals[1]) if noise > 0.0 else (0.0, 0.0)
-    _, w[W_XCELL], w[W_XCOUNT] = _encoder(w[W_X], sn[S_ZERO_X], sn[S_TPM], sn[S_PHASE],
-                                          noise, nx, 0.0, 0.0, w[W_XCELL], w[W_XCOUNT],
-                                          False)
-    _, w[W_PCELL], w[W_PCOUNT] = _encoder(w[W_TH], sn[S_ZERO_PHI], sn[S_TPR], sn[S_PHASE],
-                                          noise, nphi, 0.0, 0.0, w[W_PCELL], w[W_PCOUNT],
-                                          False)
-    return _switches(hist, k, int(sn[S_DELAY]), w[W_X], lo, hi, near, sn[S_SWITCH])
+def _read(W: Any, hist: Any, sensors: Any, i: int, k: int, lo: float, hi: float,
+          near: bool, normals: Any, noise: float) -> Any:
+    """The encoders and switches of rig ``i`` at its sample ``k``: ``(left, right)``."""
+    nx, nphi = (normals[i, 0], normals[i, 1]) if noise > 0.0 else (0.0, 0.0)
+    phase = sensors[i, S_PHASE]
+    _, W[i, W_XCELL], W[i, W_XCOUNT] = _encoder(
+        W[i, W_X], sensors[i, S_ZERO_X], sensors[i, S_TPM], phase, noise, nx, 0.0, 0.0,
+        W[i, W_XCELL], W[i, W_XCOUNT], False)
+    _, W[i, W_PCELL], W[i, W_PCOUNT] = _encoder(
+        W[i, W_TH], sensors[i, S_ZERO_PHI], sensors[i, S_TPR], phase, noise, nphi, 0.0, 0.0,
+        W[i, W_PCELL], W[i, W_PCOUNT], False)
+    return _switches(hist, i, k, int(sensors[i, S_DELAY]), W[i, W_X], lo, hi, near,
+                     sensors[i, S_SWITCH])
 
 
-def _observe(w: Any, sn: Any, left: bool, right: bool, T: float, state_obs: bool,
-             out: Any) -> None:
-    """The observation: ``x, phi, x_dot, phi_dot, left, right`` (docs/learning.md)."""
+def _observe(W: Any, sensors: Any, i: int, left: bool, right: bool, T: float,
+             state_obs: bool, obs: Any) -> None:
+    """Rig ``i``'s observation: ``x, phi, x_dot, phi_dot, left, right`` (docs/learning.md)."""
     if state_obs:
-        out[0], out[1] = w[W_X], w[W_TH] - math.pi
-        out[2], out[3] = w[W_XD], w[W_THD]
+        obs[i, 0], obs[i, 1] = W[i, W_X], W[i, W_TH] - math.pi
+        obs[i, 2], obs[i, 3] = W[i, W_XD], W[i, W_THD]
     else:
-        m_per_tick, rad_per_tick = 1.0 / sn[S_TPM], 1.0 / sn[S_TPR]
-        out[0] = w[W_XCOUNT] * m_per_tick
-        out[1] = w[W_PCOUNT] * rad_per_tick
-        out[2] = (w[W_XCOUNT] - w[W_XPREV]) * m_per_tick / T
-        out[3] = (w[W_PCOUNT] - w[W_PPREV]) * rad_per_tick / T
-    out[4] = 1.0 if left else 0.0
-    out[5] = 1.0 if right else 0.0
+        m_per_tick, rad_per_tick = 1.0 / sensors[i, S_TPM], 1.0 / sensors[i, S_TPR]
+        obs[i, 0] = W[i, W_XCOUNT] * m_per_tick
+        obs[i, 1] = W[i, W_PCOUNT] * rad_per_tick
+        obs[i, 2] = (W[i, W_XCOUNT] - W[i, W_XPREV]) * m_per_tick / T
+        obs[i, 3] = (W[i, W_PCOUNT] - W[i, W_PPREV]) * rad_per_tick / T
+    obs[i, 4] = 1.0 if left else 0.0
+    obs[i, 5] = 1.0 if right else 0.0
+
+
+def _state(W: Any, i: int) -> Any:
+    """Rig ``i``'s state as the tuple the RK4 steps."""
+    return (W[i, W_X], W[i, W_XD], W[i, W_TH], W[i, W_THD], W[i, W_IA])
+
+
+def _restart(W: Any, hist: Any, i: int, start: Any) -> None:
+    """Rig ``i`` at ``start[i]`` with its sample count, encoders and switches forgotten."""
+    for j in range(W.shape[1]):
+        W[i, j] = 0.0
+    for j in range(5):
+        W[i, j] = start[i, j]
+    for j in range(hist.shape[2]):
+        hist[i, 0, j] = 0
+        hist[i, 1, j] = 0
 
 
 def _step(W: Any, hist: Any, C: Any, nsub: Any, h: Any, sensors: Any, T: float,
           config: Any, action: Any, reset: Any, start: Any, normals: Any, obs: Any,
-          reward: Any, terminated: Any, truncated: Any) -> None:
+          reward: Any, terminated: Any, truncated: Any, turned: bool) -> None:
     """One step of every rig (module docstring); the outputs are written in place.
+
+    ``turned`` steps the rigs with :func:`pendolo.sim.kernel.rk4_step_turned` (the
+    environments' default: it reads the same ticks, tests/gym), else with the
+    simulator's :func:`~pendolo.sim.kernel.rk4_step`.
 
     A rig with ``reset[i]`` starts a new episode from ``start[i]`` instead of stepping:
     its encoders are zeroed there (the calibration), its switches forgotten, its reward 0.
+    The rows are indexed, never sliced, inside the loop: a slice per rig and step is
+    reference counted, and those counts cost more than the rig's physics.
     """
     task = int(config[K_TASK])
     noise, state_obs = config[K_NOISE], config[K_STATE] != 0.0
     for i in numba.prange(W.shape[0]):
-        w, sn = W[i], sensors[i]
         if reset[i]:
-            for j in range(W.shape[1]):
-                w[j] = 0.0
-            for j in range(5):
-                w[j] = start[i, j]
-            for j in range(hist.shape[2]):
-                hist[i, 0, j] = 0
-                hist[i, 1, j] = 0
-            left, right = _read(w, hist[i], sn, 0, 0.0, 0.0, False, normals[i], noise)
-            w[W_XPREV], w[W_PPREV] = w[W_XCOUNT], w[W_PCOUNT]
-            _observe(w, sn, left, right, T, state_obs, obs[i])
+            _restart(W, hist, i, start)
+            left, right = _read(W, hist, sensors, i, 0, 0.0, 0.0, False, normals, noise)
+            W[i, W_XPREV], W[i, W_PPREV] = W[i, W_XCOUNT], W[i, W_PCOUNT]
+            _observe(W, sensors, i, left, right, T, state_obs, obs)
             reward[i] = 0.0
             terminated[i] = truncated[i] = False
             continue
         u = min(max(action[i], -1.0), 1.0)
         if not np.isfinite(u):
             u = 0.0
-        applied = w[W_APPLIED] if config[K_DELAY] != 0.0 else u
-        s = (w[W_X], w[W_XD], w[W_TH], w[W_THD], w[W_IA])
-        s, finite, lo, hi, near, stop = _advance(s, applied, 0.0, h[i], nsub[i], C[i], T,
-                                                 sn[S_XSTOP], sn[S_SWITCH])
+        applied = W[i, W_APPLIED] if config[K_DELAY] != 0.0 else u
+        s, finite, lo, hi, near, stop = _advance(_state(W, i), applied, 0.0, h[i], nsub[i],
+                                                 C[i], T, sensors[i, S_XSTOP],
+                                                 sensors[i, S_SWITCH], turned)
         if not finite:                     # leave the rig where it was; the episode ends
-            s = (w[W_X], w[W_XD], w[W_TH], w[W_THD], w[W_IA])
+            s = _state(W, i)
             near = False
-        w[W_X], w[W_XD], w[W_TH], w[W_THD], w[W_IA] = s
-        k = int(w[W_K]) + 1
-        w[W_K] = k
-        w[W_XPREV], w[W_PPREV] = w[W_XCOUNT], w[W_PCOUNT]
-        left, right = _read(w, hist[i], sn, k, lo, hi, near, normals[i], noise)
-        _observe(w, sn, left, right, T, state_obs, obs[i])
-        last = w[W_LAST]
-        w[W_APPLIED] = u
-        w[W_LAST] = u
+        W[i, W_X], W[i, W_XD], W[i, W_TH], W[i, W_THD], W[i, W_IA] = s
+        k = int(W[i, W_K]) + 1
+        W[i, W_K] = k
+        W[i, W_XPREV], W[i, W_PPREV] = W[i, W_XCOUNT], W[i, W_PCOUNT]
+        left, right = _read(W, hist, sensors, i, k, lo, hi, near, normals, noise)
+        _observe(W, sensors, i, left, right, T, state_obs, obs)
+        last = W[i, W_LAST]
+        W[i, W_APPLIED] = u
+        W[i, W_LAST] = u
         x, phi = s[0], s[2] - math.pi
         cost = (config[K_X] * x * x + config[K_DUTY] * u * u
                 + config[K_DDUTY] * (u - last) * (u - last))
         rail = left or right
         if task == BALANCE:
-            done = rail or abs(w[W_PCOUNT]) > config[K_FALL] or not finite
+            done = rail or abs(W[i, W_PCOUNT]) > config[K_FALL] or not finite
             r = config[K_ALIVE] - config[K_PHI] * phi * phi - cost
         else:
             done = rail or stop != 0 or not finite
@@ -146,10 +164,10 @@ except ImportError:  # pragma: no cover - numba is a dependency
 
 from numba.extending import register_jitable  # noqa: E402
 
-for _part in (_read, _observe):
+for _part in (_read, _observe, _state, _restart):
     register_jitable(_part)
 
-step = numba.njit(parallel=True, cache=True)(_cache_safe(_step))
+step = numba.njit(parallel=True, cache=True)(_cache_safe(_step, _batch))
 """The compiled :func:`_step`, parallel over the rigs."""
-step_serial = numba.njit(cache=True)(_cache_safe(_step))
+step_serial = numba.njit(cache=True)(_cache_safe(_step, _batch))
 """The compiled :func:`_step`, one thread: the single environment's fast path."""

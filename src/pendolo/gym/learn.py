@@ -202,7 +202,8 @@ def _episodes(envs: Any, policies: Policies, owner: NDArray[np.intp], starts: Ar
 
 def learn(env_id: str = "pendolo/Balance-v0", *, budget_s: float = 180.0, seed: int = 0,
           population: int = 48, elite: int = 8, starts: int = 8, hidden: int | None = None,
-          generations: int | None = None, progress: bool | None = None) -> LearnResult:
+          generations: int | None = None, progress: bool | None = None,
+          params: Any = None) -> LearnResult:
     """Learn a policy for ``env_id`` within ``budget_s`` seconds (module docstring).
 
     Parameters
@@ -222,6 +223,8 @@ def learn(env_id: str = "pendolo/Balance-v0", *, budget_s: float = 180.0, seed: 
     progress : bool, optional
         Show progress on stderr (default): one line rewritten in place on a terminal,
         else a line per tenth of the budget; False: none.
+    params : RigParams, optional
+        The rig the environment simulates (default the thesis preset).
     """
     import gymnasium as gym
 
@@ -236,7 +239,8 @@ def learn(env_id: str = "pendolo/Balance-v0", *, budget_s: float = 180.0, seed: 
     rng = np.random.default_rng(seed)
     n = population * starts
     envs = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
-                        time_limit_s=setup["time_limit_s"], reward=setup["reward"])
+                        time_limit_s=setup["time_limit_s"], reward=setup["reward"],
+                        params=params)
     base: Any = envs.unwrapped
     owner = np.repeat(np.arange(population), starts)
     dim = Policies.dim(H)

@@ -74,6 +74,7 @@ class RigVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
         self._normals = np.zeros((n, 2))
         self._start = np.zeros((n, 5))
         self._done = np.zeros(n, dtype=np.bool_)
+        self._turned = True          # False: the simulator's RK4 (tests/gym compares)
         self._frames: Any = None
         self._started = False
 
@@ -123,7 +124,7 @@ class RigVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
         truncated = np.empty(n, dtype=np.bool_)
         step(self._W, self._hist, rigs.C, rigs.nsub, rigs.h, rigs.sensors, self.T_s,
              self._config, duty, reset, self._start, self._normals, obs, reward, terminated,
-             truncated)
+             truncated, self._turned)
         return obs, reward, terminated, truncated
 
     @property

@@ -76,6 +76,7 @@ __all__ = [
     "decay_rates",
     "drive_force",
     "dry_friction",
+    "dry_friction_of",
     "fastest_rate",
     "rest_state",
     "rig_current",
@@ -163,8 +164,8 @@ def rig_derivative_of(x_d: Any, th: Any, th_d: Any, i_a: Any, duty: Any, F_ext: 
     the effective ones (rotor reflected). With ``L_a == 0`` the current is algebraic,
     ``i_a`` is ignored and ``di_a/dt`` is 0. Arithmetic and ufuncs only, so a JIT compiler
     takes it as is (numba compiles ``c[RC.M]`` to a load at a constant offset). With
-    ``F_c == 0`` the dry friction subtracts an exact 0.0: the trajectories are those of
-    the viscous-only model to the last bit.
+    ``F_c == 0`` the dry friction subtracts an exact 0.0 (:func:`dry_friction_of`): the
+    trajectories are those of the viscous-only model to the last bit.
     """
     K, tau_m, r = c[RC.K], c[RC.tau_m], c[RC.r]
     omega = motor_speed_of(x_d, tau_m, r)                                  # x_d tau_m / r
@@ -172,10 +173,22 @@ def rig_derivative_of(x_d: Any, th: Any, th_d: Any, i_a: Any, duty: Any, F_ext: 
                               c[RC.coast] != 0.0)                          # H-bridge (ch. 9)
     i_a, di_a = armature_of(V_a, omega, i_a, K, c[RC.R_a], c[RC.L_a])     # armature (ch. 8)
     # F = C_m tau_m / r + F_ext - F_c tanh(x_d / v_c): drive, push, dry friction
-    F = cart_force_of(K * i_a, tau_m, r) + F_ext - c[RC.F_c] * np.tanh(x_d / c[RC.v_c])
+    F = cart_force_of(K * i_a, tau_m, r) + F_ext - dry_friction_of(x_d, c[RC.F_c], c[RC.v_c])
     x_dd, th_dd = accelerations_of(x_d, th, th_d, F, c[RC.M], c[RC.m], c[RC.L], c[RC.J],
                                    c[RC.g], c[RC.b], c[RC.eta])
     return x_dd, th_dd, di_a
+
+
+def dry_friction_of(x_d: Any, F_c: float, v_c: float) -> Any:
+    """The Coulomb friction ``F_c tanh(x_d / v_c)`` on plain numbers or arrays.
+
+    With ``F_c == 0`` (the default rig) it is ``0.0 * x_d`` without the ``tanh``: the
+    same zero, sign included, for every finite speed, at a fraction of the cost (the
+    ``tanh`` is a third of an RK4 step's time on many rigs).
+    """
+    if F_c == 0.0:
+        return 0.0 * x_d
+    return F_c * np.tanh(x_d / v_c)
 
 
 @functools.lru_cache(maxsize=64)

@@ -54,6 +54,10 @@ class ReportOptions:
     investigation_sample_times : tuple of float
         Sample periods [s] of the gain investigation (``pendolo gains --investigate``
         tries 1, 2, 5 and 10 ms).
+    robustness_rigs : int
+        Random rigs of the controllers' comparison.
+    roa_grid : tuple of int
+        Tilts by rates of the regions of attraction (both odd).
     """
 
     openloop_s: float = 60.0
@@ -63,12 +67,14 @@ class ReportOptions:
     fall_lengths: int = 57
     dpi: int = 100
     investigation_sample_times: tuple[float, ...] = (0.001, 0.002, 0.005, 0.010)
+    robustness_rigs: int = 50
+    roa_grid: tuple[int, int] = (11, 9)
 
     @classmethod
     def quick(cls) -> ReportOptions:
         """Short runs and coarse sweeps: a draft (``pendolo report --quick``)."""
         return cls(openloop_s=8.0, closedloop_s=2.0, filmstrip_s=1.0, fall_lengths=8, dpi=60,
-                   investigation_sample_times=(0.005,))
+                   investigation_sample_times=(0.005,), robustness_rigs=8, roa_grid=(5, 3))
 
 
 @dataclass

@@ -28,6 +28,7 @@ from pendolo.report.sections.responses import (
     open_loop_section,
 )
 from pendolo.report.sections.rig import parameters_section
+from pendolo.report.sections.robustness import robustness_section
 from pendolo.report.sections.state_feedback import state_feedback_section
 from pendolo.report.sections.swingup import swingup_section
 from pendolo.report.sections.tuning import investigation_section, tuning_section
@@ -48,6 +49,7 @@ SECTIONS: list[SectionFunction] = [
     tuning_section,          # the autotuner's gains on the seven rigs, plain, delayed, jittered
     state_feedback_section,  # ch. 19, 21: the LQG beside the cascades
     swingup_section,         # ch. 17, 19: swing-up from hanging, the catch, the LQG
+    robustness_section,      # ch. 18: every controller on random rigs, regions of attraction
     mass_section,            # ch. 15
     errata_section,
     commands_section,        # last: it lists the commands of all the others

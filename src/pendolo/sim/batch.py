@@ -56,7 +56,7 @@ from pendolo.physics.rig import H_MAX, rest_state, rig_tap
 from pendolo.physics.sensors import TIME_TOL
 from pendolo.sim.fastsensors import HERMITE_BULGE
 from pendolo.sim.integrate import RigStepper
-from pendolo.sim.kernel import _cache_safe, rk4_step
+from pendolo.sim.kernel import _cache_safe, rk4_step, rk4_step_turned
 from pendolo.sim.limits import check_run
 from pendolo.sim.scenarios import Scenario, parse_scenario
 from pendolo.sim.trajectory import Event, Trajectory
@@ -160,16 +160,18 @@ def _end_stop(s: Any, c: Any, x_stop: float) -> Any:
 
 
 def _advance(s: Any, u: float, F: float, h: float, n: int, c: Any, T: float,
-             x_stop: float, switch_x: float) -> Any:
+             x_stop: float, switch_x: float, turned: bool = False) -> Any:
     """One sample period of one rig: RK4, where the cart went, the end stops.
 
     Returns ``(state, finite, lo, hi, near, stop)``: ``near`` when the cart came close
     enough to a switch for ``(lo, hi)`` (:func:`swept`) to matter, ``stop`` -1/0/+1 for
-    an end-stop hit on the left/none/right (as :meth:`SampledRig.advance`).
+    an end-stop hit on the left/none/right (as :meth:`SampledRig.advance`). ``turned``
+    steps with :func:`pendolo.sim.kernel.rk4_step_turned` (the environments), else with
+    the simulator's :func:`~pendolo.sim.kernel.rk4_step`.
     """
     x0, v0 = s[0], s[1]
     for _ in range(n):
-        s = rk4_step(s, u, F, h, c)
+        s = rk4_step_turned(s, u, F, h, c) if turned else rk4_step(s, u, F, h, c)
     finite = True
     for v in s:
         if not np.isfinite(v):
@@ -220,23 +222,24 @@ def _encoder(position: float, zero: float, scale: float, phase: float, noise: fl
     return count, new, count
 
 
-def _switches(hist: Any, k: int, d: int, x: float, lo: float, hi: float, near: bool,
-              switch_x: float) -> Any:
+def _switches(hist: Any, i: int, k: int, d: int, x: float, lo: float, hi: float,
+              near: bool, switch_x: float) -> Any:
     """Both limit switches as the board reads them at sample ``k``: ``(left, right)``.
 
     A contact (the cart at or beyond the switch now, or on its way since the last sample)
     is read ``d`` samples later: :mod:`pendolo.sim.fastsensors`' latch with a delay of
     ``switch_debounce`` is, on a sample grid, a delay line of ``d`` samples
-    (:func:`switch_delay`). ``hist`` holds the last ``d + 1`` contacts of each switch.
+    (:func:`switch_delay`). ``hist[i]`` holds rig ``i``'s last ``d + 1`` contacts of each
+    switch (indexed, not sliced: a slice per rig and sample costs more than the read).
     """
-    width = hist.shape[1]
+    width = hist.shape[2]
     slot = k % width
-    hist[0, slot] = x <= -switch_x or (near and lo <= -switch_x)
-    hist[1, slot] = x >= switch_x or (near and hi >= switch_x)
+    hist[i, 0, slot] = x <= -switch_x or (near and lo <= -switch_x)
+    hist[i, 1, slot] = x >= switch_x or (near and hi >= switch_x)
     back = (k - d) % width
     if k < d:
         return False, False
-    return hist[0, back] != 0, hist[1, back] != 0
+    return hist[i, 0, back] != 0, hist[i, 1, back] != 0
 
 
 def _pid(p: Any, w: Any, pv: float, sp: float) -> float:
@@ -405,7 +408,7 @@ def _closed_loop(C: Any, nsub: Any, h: Any, T: float, samples: Any, start_k: Any
             phi_ticks, enc[E_PCELL], enc[E_PCOUNT] = _encoder(
                 s[2], sn[S_ZERO_PHI], sn[S_TPR], sn[S_PHASE], noise[i], nphi, miss[i], uphi,
                 enc[E_PCELL], enc[E_PCOUNT], ideal)
-            left, right = _switches(hist[i], k, d, s[0], lo, hi, near, sn[S_SWITCH])
+            left, right = _switches(hist, i, k, d, s[0], lo, hi, near, sn[S_SWITCH])
             # the supervisor and the law (Supervisor.step)
             duty = 0.0
             mode = int(v[V_MODE])
@@ -839,8 +842,12 @@ def simulate_batch(params: Sequence[RigParams] | RigParams | None = None, *,
     released = np.empty((n, STATE_SIZE))
     pulse = np.empty((n, 2))
     for i, (p, sc) in enumerate(zip(rigs, scenarios, strict=True)):
+        if sc.hanging:
+            raise InputError(f"scenario {sc.name!r}: the batch holds the rod upright until "
+                             "the release; run a hanging start with pendolo.sim.simulate")
         state = rest_state(p)
         state[2] = math.pi + math.radians(sc.tilt_deg)
+        state[3] = sc.rate_rad_s
         if sc.impulse_Ns:
             state = rig_tap(state, sc.impulse_Ns, p)
         released[i] = state

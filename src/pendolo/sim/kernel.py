@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import hashlib
 import inspect
+import sys
 import types
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -29,7 +30,8 @@ from pendolo.physics import rig as _rig
 from pendolo.physics.layout import RC, RS, STATE_SIZE, pack
 from pendolo.physics.rig import rig_derivative_of
 
-__all__ = ["COMPILED", "CORES", "advance", "advance_into", "constants", "rk4_step"]
+__all__ = ["COMPILED", "CORES", "TURN_MAX", "Turn", "advance", "advance_into", "constants",
+           "rk4_step", "rk4_step_turned"]
 
 
 def constants(params: Any, *, bridge: str = "brake") -> Any:
@@ -51,6 +53,16 @@ def _along(s: Any, a: float, k: Any) -> Any:
             s[4] + a * k[4])
 
 
+def _combine(s: Any, h: float, k1: Any, k2: Any, k3: Any, k4: Any) -> Any:
+    """RK4's weighted step from ``s`` with the four stage derivatives."""
+    w = h / 6.0
+    return (s[0] + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+            s[1] + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+            s[2] + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+            s[3] + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+            s[4] + w * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]))
+
+
 def rk4_step(s: Any, duty: float, F_ext: float, h: float, c: Any) -> Any:
     """One classic RK4 step of size ``h`` of the rig's state ``s`` (a tuple of 5 floats).
 
@@ -61,12 +73,68 @@ def rk4_step(s: Any, duty: float, F_ext: float, h: float, c: Any) -> Any:
     k2 = _derivative(_along(s, 0.5 * h, k1), duty, F_ext, c)
     k3 = _derivative(_along(s, 0.5 * h, k2), duty, F_ext, c)
     k4 = _derivative(_along(s, h, k3), duty, F_ext, c)
-    w = h / 6.0
-    return (s[0] + w * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-            s[1] + w * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-            s[2] + w * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
-            s[3] + w * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
-            s[4] + w * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]))
+    return _combine(s, h, k1, k2, k3, k4)
+
+
+class Turn(NamedTuple):
+    """An angle given by its sine and cosine. In compiled code ``np.sin`` and ``np.cos``
+    of a Turn read them, so the rig's equations take one where they take an angle (they
+    use it only through its sine and cosine) and run unchanged."""
+
+    sin: float
+    cos: float
+
+
+TURN_MAX = 0.1
+"""Largest angle increment [rad] :func:`_turned` adds by formula; beyond it, libm."""
+
+# Taylor coefficients of sin(d) / d and cos(d) in d^2: the first left-out terms,
+# d^10 / 11! and d^12 / 12!, are below 1e-18 at |d| = TURN_MAX
+_S3, _S5, _S7, _S9 = -1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362880.0
+_C2, _C4, _C6, _C8, _C10 = -0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40320.0, -1.0 / 3628800.0
+
+
+def _turned(base: Any, theta0: float, theta: float) -> Any:
+    """The :class:`Turn` of ``theta`` from ``base``, the Turn of ``theta0``.
+
+    The angle-addition formulas with the sine and cosine of ``d = theta - theta0`` by
+    their Taylor polynomials, a few multiplications in place of two libm calls; within
+    4e-16 of ``sin(theta), cos(theta)`` for ``|d| <= TURN_MAX`` (tested), libm beyond.
+    """
+    d = theta - theta0
+    if abs(d) > TURN_MAX:
+        return Turn(np.sin(theta), np.cos(theta))
+    d2 = d * d
+    sin_d = d + d * d2 * (_S3 + d2 * (_S5 + d2 * (_S7 + d2 * _S9)))
+    cos_d = 1.0 + d2 * (_C2 + d2 * (_C4 + d2 * (_C6 + d2 * (_C8 + d2 * _C10))))
+    return Turn(base.sin * cos_d + base.cos * sin_d, base.cos * cos_d - base.sin * sin_d)
+
+
+def _derivative_turned(s: Any, turn: Any, duty: float, F_ext: float, c: Any) -> Any:
+    """:func:`_derivative` with the angle ``s[2]`` given as its :class:`Turn`."""
+    _, x_d, _, th_d, i_a = s
+    x_dd, th_dd, di_a = rig_derivative_of(x_d, turn, th_d, i_a, duty, F_ext, c)
+    return (x_d, x_dd, th_d, th_dd, di_a)
+
+
+def rk4_step_turned(s: Any, duty: float, F_ext: float, h: float, c: Any) -> Any:
+    """:func:`rk4_step` with one libm sine and cosine per step instead of four each.
+
+    The stages' angles are turned from the step's first (:func:`_turned`), so a stage's
+    sine or cosine may differ from libm's in the last bit or two: not the simulator's
+    step (its runs are pinned to the bit), the environments' (their observations are
+    whole ticks; tests/gym holds them equal to :func:`rk4_step`'s over 10^4 steps).
+    """
+    th = s[2]
+    base = Turn(np.sin(th), np.cos(th))
+    k1 = _derivative_turned(s, base, duty, F_ext, c)
+    s2 = _along(s, 0.5 * h, k1)
+    k2 = _derivative_turned(s2, _turned(base, th, s2[2]), duty, F_ext, c)
+    s3 = _along(s, 0.5 * h, k2)
+    k3 = _derivative_turned(s3, _turned(base, th, s3[2]), duty, F_ext, c)
+    s4 = _along(s, h, k3)
+    k4 = _derivative_turned(s4, _turned(base, th, s4[2]), duty, F_ext, c)
+    return _combine(s, h, k1, k2, k3, k4)
 
 
 def _integrate(s: Any, duty: float, F_ext: float, h: float, n: int, c: Any) -> Any:
@@ -121,30 +189,34 @@ CORES = (
     _motor.armature_of,
     _motor.bridge_voltage_of,
     _motor.armature_voltage_of,
+    _rig.dry_friction_of,
     _rig.rig_derivative_of,
 )
 """The physics functions the kernel calls, registered with numba as jitable."""
 
-_PARTS = (_derivative, _along, rk4_step, _integrate)
+_PARTS = (_derivative, _along, _combine, rk4_step, _turned, _derivative_turned,
+          rk4_step_turned, _integrate)
 """The kernel's own steps, jitable as the cores."""
 
 _SOURCES = (_params, _cartpole, _motor, _rig, _layout)
 """The modules whose source the cached kernel depends on: the cores' and the layouts'."""
 
 
-def _cache_safe(fn: Any) -> Any:
+def _cache_safe(fn: Any, *also: types.ModuleType) -> Any:
     """A copy of ``fn`` whose name carries a hash of its source and the physics'.
 
     numba's on-disk cache only notices changes to the file that defines the compiled
     function, not to the functions it calls nor to the globals it freezes as constants
     (the layout's indices ``RC.M``, ``RS.x``); naming the kernel after the source of
-    every module in :data:`_SOURCES` makes an edited core or layout compile afresh
-    instead of running a stale cached kernel.
+    every module in :data:`_SOURCES`, this one, ``fn``'s and the modules ``also`` (the
+    other modules whose parts ``fn`` calls) makes an edited core, step or layout compile
+    afresh instead of running a stale cached kernel.
     """
     digest = hashlib.sha256()
     for part in (fn, *_PARTS):
         digest.update(inspect.getsource(part).encode())
-    for module in _SOURCES:
+    here, home = sys.modules[__name__], sys.modules[fn.__module__]
+    for module in (*_SOURCES, here, home, *also):
         digest.update(inspect.getsource(module).encode())
     name = f"{fn.__name__}_{digest.hexdigest()[:12]}"
     copy = types.FunctionType(fn.__code__, fn.__globals__, name, fn.__defaults__)
@@ -160,6 +232,25 @@ except ImportError:  # pragma: no cover - numba is a dependency; this keeps a fa
     advance = _advance
     advance_into = _advance_into
 else:
+    from numba.core.types import BaseNamedTuple
+    from numba.extending import overload
+
+    def _sin_of(angle: Any) -> Any:
+        return angle.sin
+
+    def _cos_of(angle: Any) -> Any:
+        return angle.cos
+
+    def _on_turns(read: Any) -> Any:
+        """``np.sin`` or ``np.cos`` of a :class:`Turn`, for numba: ``read`` it."""
+        def typer(angle: Any) -> Any:
+            if isinstance(angle, BaseNamedTuple) and getattr(angle, "instance_class", None) is Turn:
+                return read
+            return None
+        return typer
+
+    overload(np.sin)(_on_turns(_sin_of))
+    overload(np.cos)(_on_turns(_cos_of))
     for _core in (*CORES, *_PARTS):
         register_jitable(_core)
     COMPILED = True

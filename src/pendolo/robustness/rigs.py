@@ -1,0 +1,82 @@
+"""Rigs known to a tolerance, and what a run cost the supply.
+
+A user who built the rig knows its masses, its motor's resistance and its friction to
+perhaps +-20 % (the thesis' own R_a is inferred, docs/thesis.md). :func:`random_rigs`
+draws such rigs around a nominal one, the same ones for the same seed on every machine;
+:func:`supply_energy` is what a run drew from the supply through the H-bridge.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from pendolo.errors import InputError
+from pendolo.params import RigParams
+from pendolo.physics.motor import armature_voltage, motor_speed
+from pendolo.physics.rig import rig_current
+
+if TYPE_CHECKING:
+    from pendolo.sim.trajectory import Trajectory
+
+__all__ = ["MAX_SPREAD_PCT", "SPREAD_FIELDS", "random_rigs", "supply_energy"]
+
+SPREAD_FIELDS = (("motor", "R_a"), ("cartpole", "b"), ("motor", "V_max"), ("cartpole", "M"),
+                 ("cartpole", "m"), ("cartpole", "L"), ("motor", "K"))
+"""The parameters drawn, in the order of the draws: each uniform within +-spread."""
+
+MAX_SPREAD_PCT = 50.0
+"""Largest spread [%]: beyond it a rig is another rig, not the same one mismeasured."""
+
+
+def random_rigs(params: RigParams, n: int, spread_pct: float, seed: int) -> list[RigParams]:
+    """``n`` rigs around ``params``, each of :data:`SPREAD_FIELDS` within +-``spread_pct``.
+
+    The rod's inertia about its centre of mass follows its mass and length (``I`` scales
+    with ``m L^2``: the same rod shape). Draws are ``numpy.random.default_rng(seed)``'s
+    uniform numbers, ``n`` rows of seven, so a seed names the same rigs everywhere.
+
+    >>> from pendolo.params import preset
+    >>> rigs = random_rigs(preset(), 3, 20.0, seed=1)
+    >>> len(rigs), all(19.92 <= r.motor.R_a <= 29.88 for r in rigs)
+    (3, True)
+    """
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise InputError(f"the number of rigs must be an integer >= 1, got {n!r}")
+    if not isinstance(spread_pct, int | float) or not math.isfinite(spread_pct) \
+            or not 0.0 <= spread_pct <= MAX_SPREAD_PCT:
+        raise InputError(f"the spread must be between 0 and {MAX_SPREAD_PCT:g} %, "
+                         f"got {spread_pct!r}")
+    factors = 1.0 + (spread_pct / 100.0) * np.random.default_rng(seed).uniform(
+        -1.0, 1.0, size=(n, len(SPREAD_FIELDS)))
+    out = []
+    for row in factors:
+        f = dict(zip(SPREAD_FIELDS, (float(v) for v in row), strict=True))
+        cp, mo = params.cartpole, params.motor
+        f_m, f_L = f["cartpole", "m"], f["cartpole", "L"]
+        cartpole = replace(cp, M=cp.M * f["cartpole", "M"], m=cp.m * f_m, L=cp.L * f_L,
+                           b=cp.b * f["cartpole", "b"], I=cp.I * (f_m * f_L * f_L))
+        motor = replace(mo, R_a=mo.R_a * f["motor", "R_a"], V_max=mo.V_max * f["motor", "V_max"],
+                        K=mo.K * f["motor", "K"])
+        out.append(replace(params, cartpole=cartpole, motor=motor))
+    return out
+
+
+def supply_energy(traj: Trajectory, params: RigParams, *, bridge: str = "brake") -> float:
+    """Energy drawn from the supply over the run [J]: the bridge's power, where positive.
+
+    Per sample, the bridge's output voltage at the commanded duty times the armature current
+    (with ``L_a = 0`` the current follows the voltage and the back EMF at once), held for
+    ``T_s``; power the motor sends back while braking is not counted as returned (a
+    bench supply does not take it).
+    """
+    state = np.column_stack([traj.x, traj.x_dot, traj.theta, traj.theta_dot])
+    current = rig_current(state, traj.duty, params, bridge=bridge)
+    volts = armature_voltage(traj.duty, motor_speed(traj.x_dot, params.motor), params.motor,
+                             bridge=bridge)
+    power = np.asarray(volts, dtype=float) * np.asarray(current, dtype=float)
+    T = float(traj.t[1] - traj.t[0]) if traj.t.size > 1 else 0.0
+    return float(np.sum(np.clip(power, 0.0, None)) * T)
