@@ -30,3 +30,18 @@ class Lcg:
 
     def uniform(self, lo, hi):
         return lo + (hi - lo) * (self.next() / 2147483648.0)
+
+
+def decode(tree):
+    """Hex strings of doubles (nested in lists and dicts) back to floats."""
+    if isinstance(tree, str):
+        return struct.unpack("<d", binascii.unhexlify(tree))[0]
+    if isinstance(tree, list):
+        return [decode(v) for v in tree]
+    return dict((k, decode(v)) for k, v in tree.items())
+
+
+def floor(v):
+    """``math.floor`` with ``int`` and a comparison (exact in IEEE 754)."""
+    i = int(v)
+    return i - 1 if v < i else i

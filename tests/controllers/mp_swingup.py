@@ -13,30 +13,13 @@ the catch and the balance, and then through RESET.
 """
 
 # ruff: noqa: UP031
-import binascii
-import struct
 
-from mp_common import show
+from mp_common import decode, floor, show
 
 from pendolo.controllers.base import Measurement
 from pendolo.controllers.lqg import LQGLaw
 from pendolo.controllers.supervisor import Supervisor
 from pendolo.controllers.swingup import SwingUpLaw, cosine, sine
-
-
-def decode(tree):
-    """Hex strings of doubles (nested in lists and dicts) back to floats."""
-    if isinstance(tree, str):
-        return struct.unpack("<d", binascii.unhexlify(tree))[0]
-    if isinstance(tree, list):
-        return [decode(v) for v in tree]
-    return dict((k, decode(v)) for k, v in tree.items())
-
-
-def floor(v):
-    """``math.floor`` with ``int`` and a comparison (exact in IEEE 754)."""
-    i = int(v)
-    return i - 1 if v < i else i
 
 
 def wrap(a, pi):

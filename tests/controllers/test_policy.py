@@ -180,22 +180,12 @@ def test_spec_checks_the_file_against_the_rig(tmp_path: Path) -> None:
 # ---------------------------------------------------------------- MicroPython
 
 SCRIPT = '''
-import binascii
-import struct
-
-from mp_common import Lcg, show
+from mp_common import Lcg, decode, show
 
 from pendolo.controllers.base import Measurement
 from pendolo.controllers.policy import PolicyLaw
 from pendolo.controllers.supervisor import Supervisor
 
-
-def decode(tree):
-    if isinstance(tree, str):
-        return struct.unpack("<d", binascii.unhexlify(tree))[0]
-    if isinstance(tree, list):
-        return [decode(v) for v in tree]
-    return dict((k, decode(v)) for k, v in tree.items())
 
 
 for name in sorted(NUMBERS):

@@ -32,43 +32,20 @@ last bit under CPython and MicroPython.
 
 # ruff: noqa: UP031  (%-formatting: every MicroPython port has it; f-strings are a build option)
 
-import math
 
 from .base import Law
+from .base import matrix as _matrix
+from .base import number as _number
+from .base import vector as _vector
 from .supervisor import positive
 
 __all__ = ["LQGLaw"]
 
 
-def _number(name, value):
-    """``value`` as a float, or TypeError/ValueError naming ``name`` if it is not finite."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise TypeError("%s must be a number, got %r" % (name, value))
-    if not math.isfinite(value):
-        raise ValueError("%s must be a finite number, got %r" % (name, value))
-    return float(value)
 
 
-def _vector(name, values, n):
-    """A list of ``n`` finite floats."""
-    try:
-        items = list(values)
-    except TypeError:
-        raise TypeError("%s must be a list of %d numbers, got %r" % (name, n, values)) from None
-    if len(items) != n:
-        raise ValueError("%s must have %d entries, got %d" % (name, n, len(items)))
-    return [_number("%s[%d]" % (name, i), v) for i, v in enumerate(items)]
 
 
-def _matrix(name, rows, n, m):
-    """A list of ``n`` lists of ``m`` finite floats."""
-    try:
-        items = list(rows)
-    except TypeError:
-        raise TypeError("%s must be a list of %d rows, got %r" % (name, n, rows)) from None
-    if len(items) != n:
-        raise ValueError("%s must have %d rows, got %d" % (name, n, len(items)))
-    return [_vector("%s[%d]" % (name, i), row, m) for i, row in enumerate(items)]
 
 
 class LQGLaw(Law):

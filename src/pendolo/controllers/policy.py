@@ -27,9 +27,9 @@ same to the last bit under CPython and MicroPython.
 
 # ruff: noqa: UP031  (%-formatting: every MicroPython port has it; f-strings are a build option)
 
-import math
 
 from .base import Law
+from .base import vector as _vector
 from .supervisor import positive
 
 __all__ = ["N_INPUTS", "PolicyLaw"]
@@ -38,22 +38,8 @@ N_INPUTS = 6
 """The network's inputs: x, phi, x_dot, phi_dot, left switch, right switch."""
 
 
-def _number(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise TypeError("%s must be a number, got %r" % (name, value))
-    if not math.isfinite(value):
-        raise ValueError("%s must be a finite number, got %r" % (name, value))
-    return float(value)
 
 
-def _vector(name, values, n):
-    try:
-        items = list(values)
-    except TypeError:
-        raise TypeError("%s must be a list of %d numbers, got %r" % (name, n, values)) from None
-    if len(items) != n:
-        raise ValueError("%s must have %d entries, got %d" % (name, n, len(items)))
-    return [_number("%s[%d]" % (name, i), v) for i, v in enumerate(items)]
 
 
 def _layers(layers):
