@@ -271,7 +271,6 @@ def test_pause_and_speed(tabs: list[Tab], browser: Browser, lab: LabProcess) -> 
     lab.wait_state(lambda s: s["speed"] == 1.0)
 
 
-@pytest.mark.skipif("swingup" not in LAWS, reason="no swing-up law in this build")
 def test_the_swing_up_brings_the_hanging_rod_upright(tabs: list[Tab], browser: Browser,
                                                     lab: LabProcess) -> None:
     from pendolo.controllers.swingup import BALANCE, SWING_UP

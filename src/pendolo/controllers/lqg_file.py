@@ -309,16 +309,18 @@ def builtin_matrices(params: RigParams) -> LQGMatrices:
                         sigma_zero=BUILTIN_SIGMA_ZERO, design=design)
 
 
-def check_rig(matrices: LQGMatrices, params: RigParams, source: str) -> None:
-    """A design file runs only on the sample period and encoders it was made for."""
+def check_rig(made: Any, params: RigParams, source: str, *,
+              remedy: str = "redesign with pendolo lqr for this rig") -> None:
+    """Numbers made for a rig (a design, a learnt policy) run only at the sample period and
+    on the encoders they were made for: ``made.T_s``, ``m_per_tick``, ``rad_per_tick``."""
     s = params.sensors
-    for key, mine, rigs, unit in (("T_s", matrices.T_s, params.timing.T_s, "s"),
-                                  ("m_per_tick", matrices.m_per_tick, 1.0 / s.ticks_per_m, "m"),
-                                  ("rad_per_tick", matrices.rad_per_tick, 1.0 / s.ticks_per_rad,
+    for key, mine, rigs, unit in (("T_s", made.T_s, params.timing.T_s, "s"),
+                                  ("m_per_tick", made.m_per_tick, 1.0 / s.ticks_per_m, "m"),
+                                  ("rad_per_tick", made.rad_per_tick, 1.0 / s.ticks_per_rad,
                                    "rad")):
         if abs(mine - rigs) > 1e-9 * abs(rigs):
             raise InputError(f"{source}: {key} = {mine!r} {unit} but the rig has {rigs!r} "
-                             f"{unit}; redesign with pendolo lqr for this rig")
+                             f"{unit}; {remedy}")
 
 
 def build_lqg(arg: str | None, params: RigParams, options: dict[str, Any]) -> Supervisor:

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import io
 import json
-import math
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pendolo.controllers.lqg_file import check_rig
 from pendolo.controllers.policy import N_INPUTS, PolicyLaw
 from pendolo.controllers.supervisor import Supervisor
 from pendolo.errors import InputError
@@ -187,16 +187,6 @@ def load_policy(path: str | Path) -> PolicyFile:
     return policy_from_arrays(where, _read(where, data))
 
 
-def _check_rig(policy: PolicyFile, params: RigParams, where: str) -> None:
-    """A policy runs only at the sample period and on the encoders it was learnt with."""
-    s = params.sensors
-    for key, mine, rigs, unit in (("T_s", policy.T_s, params.timing.T_s, "s"),
-                                  ("m_per_tick", policy.m_per_tick, 1.0 / s.ticks_per_m, "m"),
-                                  ("rad_per_tick", policy.rad_per_tick, 1.0 / s.ticks_per_rad,
-                                   "rad")):
-        if not math.isclose(mine, rigs, rel_tol=1e-9):
-            raise InputError(f"{where}: {key} = {mine!r} {unit} but the rig has {rigs!r} "
-                             f"{unit}; learn again for this rig")
 
 
 def build_policy(arg: str | None, params: RigParams, options: dict[str, Any]) -> Supervisor:
@@ -205,7 +195,7 @@ def build_policy(arg: str | None, params: RigParams, options: dict[str, Any]) ->
         raise InputError("controller spec 'policy' needs a file: policy:FILE.npz (written "
                          "by pendolo learn)")
     policy = load_policy(arg)
-    _check_rig(policy, params, arg)
+    check_rig(policy, params, arg, remedy="learn again for this rig")
     try:
         return Supervisor(policy.law(), params, **options)
     except (TypeError, ValueError) as exc:
