@@ -24,7 +24,8 @@ def _policy(hidden: int) -> bytes:
                                    tau_f=[0.0] * 3, duty_limit=1.0, layers=layers))
 
 CASES: list[Case] = [
-    case(*SEND, "/nonexistent", "start", expect="--port '/nonexistent': no such port"),
+    case(*SEND, "/nonexistent", "start",
+         expect="pendolo rig: error: --port '/nonexistent': no such port"),
     case(*SEND, "", "start", expect="--port must name a serial port, got ''"),
     case(*SEND, "/dev/ptmx", "start", "--timeout", "0.3",
          expect=("--port '/dev/ptmx': no answer to START from the board in 0.3 s",)),

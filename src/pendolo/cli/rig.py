@@ -96,7 +96,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                        description="Send START, RESET or STOP (the duty to 0 at once, IDLE, "
                                    "and START refused until RESET) and wait for the board's "
                                    "acknowledgement.")
-    p.add_argument("command", choices=ACTIONS, help="start, reset or stop")
+    p.add_argument("button", metavar="command", choices=ACTIONS, help="start, reset or stop")
     _port_options(p)
     add_json(p)
 
@@ -236,13 +236,13 @@ def _send(args: argparse.Namespace) -> int:
     from pendolo.hardware import protocol as proto
 
     _check_port_options(args)
-    code = {"start": proto.START, "reset": proto.RESET, "stop": proto.STOP}[args.command]
+    code = {"start": proto.START, "reset": proto.RESET, "stop": proto.STOP}[args.button]
     with _open(args) as link:
         ack = link.command(code)
     if args.json:
-        print_json({"command": args.command, "port": args.port, "reason": ack.reason})
+        print_json({"command": args.button, "port": args.port, "reason": ack.reason})
     else:
-        print(f"{args.command}: {ack.reason}")
+        print(f"{args.button}: {ack.reason}")
     return 0
 
 
