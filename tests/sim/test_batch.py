@@ -22,9 +22,9 @@ from pendolo.sim.batch import (
     rig_rows,
     simulate_batch,
     supports,
-    swept,
     switch_delay,
 )
+from pendolo.sim.batch import swept as _swept
 from pendolo.sim.fastsensors import swept_range
 
 DURATION = 50.0            # 10^4 samples at 5 ms after the release
@@ -97,6 +97,9 @@ def test_one_scenario_per_rig() -> None:
         for column in COLUMNS:
             np.testing.assert_array_equal(getattr(ours, column), getattr(ref, column))
         assert ours.events == ref.events and ours.disturbance_t == ref.disturbance_t
+        bare = batch.trajectory(i, events=False)            # what a sweep's outcomes read
+        assert bare.events == [] and bare.metrics() == ref.metrics()
+        assert bare.mode == ref.mode and bare.disturbance_t == ref.disturbance_t
 
 
 def test_ideal_sensing_and_the_coast_bridge_too() -> None:
@@ -136,6 +139,10 @@ def test_substeps_follow_the_stability_rules() -> None:
 
 
 def test_swept_is_fastsensors_swept_range() -> None:
+    # the kernels' swept is fastsensors' function, compiled: the same floats as in Python
+    from numba import njit
+
+    swept = njit(_swept)
     rng = np.random.default_rng(7)
     for x0, v0, x1, v1 in rng.normal(0.0, [0.1, 1.0, 0.1, 1.0], size=(2000, 4)):
         assert swept(x0, v0, x1, v1, 0.005) == swept_range(x0, v0, x1, v1, 0.005)
@@ -203,3 +210,39 @@ def test_modes_are_the_supervisors() -> None:
     assert [MODES[m] for m in run.mode[0, :3]] == ["CALIBRATE", "RUN", "RUN"]
     assert run.release_t[0] == pytest.approx(0.005)
     assert math.isclose(run.t[-1] - run.release_t[0], 0.5)
+
+
+def test_the_sample_count_is_the_simulators_loop() -> None:
+    # the count by division is the count of simulate()'s loop (the first k with k T at or
+    # past the end, plus one), on ends that fall on, just before and just after a sample
+    from pendolo.sim.batch import _samples
+
+    def by_loop(release_t: float, duration: float, T: float) -> int:
+        k = 0
+        while k * T < release_t + duration - 1e-9:
+            k += 1
+        return k + 1
+
+    rng = np.random.default_rng(4)
+    cases = [(0.05, 10.0, 0.005), (0.0, 0.005, 0.005), (0.3, 2.0, 0.001), (0.0, 1e-4, 1e-4)]
+    for _ in range(2000):
+        T = float(rng.choice([1e-4, 0.001, 0.002, 0.005, 0.01, 0.0123]))
+        k = int(rng.integers(0, 400))
+        cases.append((k * T, float(rng.integers(1, 3000)) * T + float(rng.choice([-1e-9, 0.0,
+                                                                                  1e-9])), T))
+    for release_t, duration, T in cases:
+        assert _samples(release_t, duration, T) == by_loop(release_t, duration, T)
+
+
+def test_the_cached_kernels_hash_the_sensors_module_they_compile_from() -> None:
+    # the kernels compile fastsensors' swept_range: numba's cache would not see an edit
+    # of that file, so its source is part of the kernels' names
+    from pendolo.gym import kernel as gym_kernel
+    from pendolo.sim import batch, fastsensors
+    from pendolo.sim.kernel import _cache_safe
+
+    named = _cache_safe(batch._closed_loop, fastsensors).__name__
+    assert batch.closed_loop.py_func.__name__ == named
+    assert named != _cache_safe(batch._closed_loop).__name__
+    assert gym_kernel.step.py_func.__name__ == _cache_safe(gym_kernel._step, batch,
+                                                            fastsensors).__name__

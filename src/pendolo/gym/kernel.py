@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from pendolo.sim import batch as _batch
+from pendolo.sim import fastsensors as _fastsensors
 from pendolo.sim.batch import (
     S_DELAY,
     S_PHASE,
@@ -167,7 +168,7 @@ from numba.extending import register_jitable  # noqa: E402
 for _part in (_read, _observe, _state, _restart):
     register_jitable(_part)
 
-step = numba.njit(parallel=True, cache=True)(_cache_safe(_step, _batch))
+step = numba.njit(parallel=True, cache=True)(_cache_safe(_step, _batch, _fastsensors))
 """The compiled :func:`_step`, parallel over the rigs."""
-step_serial = numba.njit(cache=True)(_cache_safe(_step, _batch))
+step_serial = numba.njit(cache=True)(_cache_safe(_step, _batch, _fastsensors))
 """The compiled :func:`_step`, one thread: the single environment's fast path."""

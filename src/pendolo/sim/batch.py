@@ -54,7 +54,9 @@ from pendolo.params import RigParams, TimingParams, preset, q_of
 from pendolo.physics.layout import RC, STATE_SIZE, pack_many
 from pendolo.physics.rig import H_MAX, rest_state, rig_tap
 from pendolo.physics.sensors import TIME_TOL
+from pendolo.sim import fastsensors as _fastsensors
 from pendolo.sim.fastsensors import HERMITE_BULGE
+from pendolo.sim.fastsensors import swept_range as swept  # compiled too, below
 from pendolo.sim.integrate import RigStepper
 from pendolo.sim.kernel import _cache_safe, rk4_step, rk4_step_turned
 from pendolo.sim.limits import check_run
@@ -77,6 +79,7 @@ Array = NDArray[np.float64]
 
 MODES = ("IDLE", "CALIBRATE", "RUN", "FAULT")
 """The supervisor's modes by code (``BatchRun.mode``)."""
+_MODE_NAMES = np.array(MODES, dtype=object)
 FAULTS = (None, "limit_switch", "fall", "stall")
 """The fault kinds by code, as :data:`pendolo.controllers.base.FAULT_KINDS` names them."""
 MAX_CELLS = 200_000_000
@@ -105,41 +108,6 @@ TWINS = ("cascade", "lqg")
 
 
 # ---------------------------------------------------------------- compiled parts
-
-def swept(x0: float, v0: float, x1: float, v1: float, h: float) -> tuple[float, float]:
-    """:func:`pendolo.sim.fastsensors.swept_range` in a form numba compiles (no lists).
-
-    The same cubic Hermite segment and the same arithmetic, so the same floats (tested).
-
-    Examples
-    --------
-    >>> lo, hi = swept(0.19, 1.0, 0.19, -1.0, 0.005)
-    >>> round(lo, 6), round(hi, 6)
-    (0.19, 0.19125)
-    """
-    lo = hi = x1
-    a = 6.0 * (x0 - x1) + 3.0 * h * (v0 + v1)
-    b = 6.0 * (x1 - x0) - h * (4.0 * v0 + 2.0 * v1)
-    c = h * v0
-    disc = b * b - 4.0 * a * c
-    if disc >= 0.0:
-        q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
-        for k in range(2):
-            if k == 0:
-                if q == 0.0:
-                    continue
-                s = c / q
-            else:
-                if a == 0.0:
-                    continue
-                s = q / a
-            if 0.0 < s < 1.0:
-                u = 1.0 - s
-                p = (x0 * (1.0 + 2.0 * s) * u * u + h * v0 * s * u * u
-                     + x1 * s * s * (3.0 - 2.0 * s) - h * v1 * s * s * u)
-                lo, hi = min(lo, p), max(hi, p)
-    return lo, hi
-
 
 def _end_stop(s: Any, c: Any, x_stop: float) -> Any:
     """:func:`pendolo.physics.sensors.apply_end_stops` on one rig's state tuple.
@@ -476,7 +444,8 @@ except ImportError:  # pragma: no cover - numba is a dependency
 for _part in _JITABLE:
     register_jitable(_part)
 
-closed_loop = numba.njit(parallel=True, cache=True)(_cache_safe(_closed_loop))
+# swept_range lives in fastsensors: hashed too, so an edit of it compiles afresh
+closed_loop = numba.njit(parallel=True, cache=True)(_cache_safe(_closed_loop, _fastsensors))
 """The compiled :func:`_closed_loop`."""
 
 
@@ -663,8 +632,12 @@ class BatchRun:
     def rigs(self) -> int:
         return int(self.duty.shape[0])
 
-    def trajectory(self, i: int) -> Trajectory:
-        """Rig ``i``'s run as :func:`pendolo.sim.simulate` returns it, events included."""
+    def trajectory(self, i: int, *, events: bool = True) -> Trajectory:
+        """Rig ``i``'s run as :func:`pendolo.sim.simulate` returns it, events included.
+
+        ``events=False`` leaves the events out (an empty list): the same series and
+        metrics for a sweep that reads only those, without replaying the recorder.
+        """
         from pendolo.sim.engine import _Recorder
 
         n = int(self.samples[i])
@@ -673,12 +646,12 @@ class BatchRun:
         names = self.telemetry_names[i]
         rec = _Recorder(tuple(names))
         mode = self.mode[i, :n]
-        modes = [MODES[int(m)] for m in mode]
+        modes = _MODE_NAMES[mode].tolist()
         fault_k = _first_fault(mode)
         rec.mode = "IDLE"
         t, duty = self.t[:n], self.duty[i, :n]
         sw, stops = self.switches[i, :n], self.end_stop[i, :n]
-        for k in _moments(duty, mode, sw, stops, first_moving):
+        for k in _moments(duty, mode, sw, stops, first_moving) if events else ():
             if k == first_moving:
                 rec.events.append(Event("release", float(t[k - 1]), self.meta[i]["scenario"]))
             if stops[k]:
@@ -690,15 +663,15 @@ class BatchRun:
                         self.fault_detail[i] if faulted else None, float(duty[k]))
         t_last = float(t[-1])
         open_spans = set(rec._last.values())
-        events = [replace(e, t_end=t_last) if j in open_spans and e.t_end is None else e
-                  for j, e in enumerate(rec.events)]
+        kept = [replace(e, t_end=t_last) if j in open_spans and e.t_end is None else e
+                for j, e in enumerate(rec.events)]
         s_, ticks = self.state[i, :n], self.ticks[i, :n]
         tel = {name: self.telemetry[i, :n, j].copy() for j, name in enumerate(names)}
         return Trajectory(t=t.copy(), x=s_[:, 0].copy(), x_dot=s_[:, 1].copy(),
                           theta=s_[:, 2].copy(), theta_dot=s_[:, 3].copy(),
                           duty=duty.copy(), x_ticks=ticks[:, 0].copy(),
                           phi_ticks=ticks[:, 1].copy(), telemetry=tel, mode=modes,
-                          events=events, disturbance_t=release_t, meta=dict(self.meta[i]))
+                          events=kept, disturbance_t=release_t, meta=dict(self.meta[i]))
 
 
 def _moments(duty: Array, mode: NDArray[np.int8], switches: NDArray[np.bool_],
@@ -745,9 +718,17 @@ def _detail(kind: int, value: float, fall_deg: float, limit: float, ideal: bool,
 
 def _samples(release_t: float, duration: float, T: float) -> int:
     """Samples of a run released at ``release_t``: to the last one at or before
-    ``release_t + duration`` (:func:`pendolo.sim.simulate`'s loop)."""
-    k = 0
-    while k * T < release_t + duration - 1e-9:
+    ``release_t + duration`` (:func:`pendolo.sim.simulate`'s loop: the first ``k`` with
+    ``k T`` not below the end, plus one).
+
+    The division lands on that ``k`` or next to it; the two loops settle it by the very
+    comparison the simulator's loop makes, so the count is the same to the sample.
+    """
+    end = release_t + duration - 1e-9
+    k = max(0, math.ceil(end / T))
+    while k > 0 and (k - 1) * T >= end:
+        k -= 1
+    while k * T < end:
         k += 1
     return k + 1
 

@@ -169,16 +169,22 @@ def swept_range(x0: float, v0: float, x1: float, v1: float, h: float) -> tuple[f
     b = 6.0 * (x1 - x0) - h * (4.0 * v0 + 2.0 * v1)
     c = h * v0
     disc = b * b - 4.0 * a * c
-    roots: list[float] = []
     if disc >= 0.0:
         q = -0.5 * (b + math.copysign(math.sqrt(disc), b))   # no cancellation when a ~ 0
-        roots = [c / q] if q != 0.0 else []
-        if a != 0.0:
-            roots.append(q / a)
-    for s in roots:
-        if 0.0 < s < 1.0:
-            u = 1.0 - s
-            p = (x0 * (1.0 + 2.0 * s) * u * u + h * v0 * s * u * u
-                 + x1 * s * s * (3.0 - 2.0 * s) - h * v1 * s * s * u)
-            lo, hi = min(lo, p), max(hi, p)
+        # the two roots of p', c / q and q / a, each where it exists; no list, so the
+        # batch kernels compile this very function (pendolo.sim.batch)
+        for k in range(2):
+            if k == 0:
+                if q == 0.0:
+                    continue
+                s = c / q
+            else:
+                if a == 0.0:
+                    continue
+                s = q / a
+            if 0.0 < s < 1.0:
+                u = 1.0 - s
+                p = (x0 * (1.0 + 2.0 * s) * u * u + h * v0 * s * u * u
+                     + x1 * s * s * (3.0 - 2.0 * s) - h * v1 * s * s * u)
+                lo, hi = min(lo, p), max(hi, p)
     return lo, hi
