@@ -6,7 +6,8 @@ LQG, through
 - ours: :func:`pendolo.robustness.compare.compare` (the batch simulator, its compiled twin
   of the LQG, the outcomes of every run);
 - the peer: 1000 sequential :func:`pendolo.sim.simulate` calls on the same rigs, with the
-  same outcomes computed from each trajectory.
+  same controller (designed once, for the nominal rig, as compare does) and the same
+  outcomes computed from each trajectory.
 
 Both are warmed up first (numba compiles once per process). Prints the wall times, the
 ratio, and whether the two agree on every run's success. No assertion: machines differ.
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import time
 
+from pendolo.controllers.build import build
 from pendolo.params import preset
 from pendolo.robustness.compare import compare, rig_seeds
 from pendolo.robustness.rigs import random_rigs
@@ -34,7 +36,8 @@ def main() -> None:
     t_ours = time.perf_counter() - t0
     rigs, seeds = random_rigs(params, RIGS, SPREAD, SEED), rig_seeds(SEED, RIGS)
     t0 = time.perf_counter()
-    peer = [outcome_of(simulate(p, controller=CONTROLLER, scenario="tap", duration=DURATION,
+    controller = build(CONTROLLER, params)            # simulate() resets it for each run
+    peer = [outcome_of(simulate(p, controller=controller, scenario="tap", duration=DURATION,
                                 seed=s), p) for p, s in zip(rigs, seeds, strict=True)]
     t_peer = time.perf_counter() - t0
     agree = [o.success for o in ours.outcomes[CONTROLLER]] == [o.success for o in peer]

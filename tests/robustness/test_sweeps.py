@@ -26,7 +26,7 @@ VENV_BIN = Path(sys.executable).parent
 def test_the_batch_and_the_single_run_agree_on_an_outcome():
     # a rig of the draw, through the batch's twin and through simulate(): the same run
     params = preset()
-    job = Job("lqg", (params, params), ("tilt:4:-1", "tap"), 3.0, 0.3, True, (5, 6))
+    job = Job("lqg", params, (params, params), ("tilt:4:-1", "tap"), 3.0, 0.3, True, (5, 6))
     batch = run_job(job)
     from pendolo.robustness.sweep import outcome_of
 
@@ -34,6 +34,25 @@ def test_the_batch_and_the_single_run_agree_on_an_outcome():
                                   noise=0.3, delay=True, seed=s), params)
               for sc, s in (("tilt:4:-1", 5), ("tap", 6))]
     assert batch == single
+
+
+def test_compare_flashes_the_nominal_design_onto_every_drawn_rig():
+    # the owner knows the nominal rig: the LQG designed for it runs on each drawn rig, as
+    # simulate() runs it given that controller; a design per drawn rig is another run
+    from pendolo.controllers.build import build
+    from pendolo.robustness.compare import rig_seeds
+    from pendolo.robustness.rigs import random_rigs
+    from pendolo.robustness.sweep import outcome_of
+
+    params = preset()
+    found = compare(params, ["lqg"], rigs=3, spread_pct=20.0, seed=5, duration=3.0)
+    drawn, seeds = random_rigs(params, 3, 20.0, 5), rig_seeds(5, 3)
+    nominal = [outcome_of(simulate(p, controller=build("lqg", params), duration=3.0, seed=s), p)
+               for p, s in zip(drawn, seeds, strict=True)]
+    own = [outcome_of(simulate(p, controller="lqg", duration=3.0, seed=s), p)
+           for p, s in zip(drawn, seeds, strict=True)]
+    assert found.outcomes["lqg"] == nominal
+    assert nominal != own
 
 
 def test_compare_is_the_same_for_a_seed_and_names_every_field():
@@ -87,10 +106,10 @@ def test_the_region_holds_upright_and_loses_far_tilts():
 
 def test_the_largest_tilt_is_found_by_bisection_to_a_quarter_degree():
     t = largest_tilt(preset(), "lqg", duration=4.0)
-    lo = run_job(Job("lqg", (preset(),) * 2, (f"tilt:{t}", f"tilt:{-t}"), 4.0, 0.0, False,
-                     (0, 0)))
-    hi = run_job(Job("lqg", (preset(),) * 2, (f"tilt:{t + 0.25}", f"tilt:{-t - 0.25}"), 4.0,
-                     0.0, False, (0, 0)))
+    p = preset()
+    lo = run_job(Job("lqg", p, (p, p), (f"tilt:{t}", f"tilt:{-t}"), 4.0, 0.0, False, (0, 0)))
+    hi = run_job(Job("lqg", p, (p, p), (f"tilt:{t + 0.25}", f"tilt:{-t - 0.25}"), 4.0, 0.0,
+                     False, (0, 0)))
     assert all(o.success for o in lo) and not all(o.success for o in hi)
 
 

@@ -9,8 +9,9 @@ from pendolo.cli._common import PNG, add_json, load, outputs, print_json, scenar
 from pendolo.errors import InputError
 
 NAME = "compare"
-HELP = ("every controller on the same N random rigs (R_a, b, V_max, M, m, L, K within +-PCT "
-        "%%): success rate, settling, rail, duty, energy; on a Dask cluster with --scheduler")
+HELP = ("every controller, built for --params, on the same N random rigs (R_a, b, V_max, M, "
+        "m, L, K within +-PCT %%): success rate, settling, rail, duty, energy; on a Dask "
+        "cluster with --scheduler")
 ORDER = 70
 
 MAX_RIGS = 100_000

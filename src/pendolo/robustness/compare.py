@@ -71,8 +71,9 @@ def compare(params: RigParams, controllers: Sequence[str], *, rigs: int = 100,
         build(spec, params)                      # a bad spec fails before any run
     drawn = random_rigs(params, rigs, spread_pct, seed)
     seeds = rig_seeds(seed, rigs)
-    jobs = [Job(spec, tuple(drawn[k:k + JOB_RIGS]), (scenario,) * len(drawn[k:k + JOB_RIGS]),
-                duration, noise, delay, tuple(seeds[k:k + JOB_RIGS]))
+    jobs = [Job(spec, params, tuple(drawn[k:k + JOB_RIGS]),
+                (scenario,) * len(drawn[k:k + JOB_RIGS]), duration, noise, delay,
+                tuple(seeds[k:k + JOB_RIGS]))
             for spec in controllers for k in range(0, rigs, JOB_RIGS)]
     done = run_jobs(jobs, scheduler=scheduler, progress=progress)
     per_spec: dict[str, list[Outcome]] = {spec: [] for spec in controllers}

@@ -70,7 +70,7 @@ def parse_grid(text: str) -> tuple[int, int]:
 def _job(spec: str, params: RigParams, tilts: Any, rates: Any, duration: float) -> Job:
     scenarios = tuple(f"tilt:{float(a)!r}:{float(w)!r}" for a, w in zip(tilts, rates,
                                                                            strict=True))
-    return Job(spec, (params,) * len(scenarios), scenarios, duration, 0.0, False,
+    return Job(spec, params, (params,) * len(scenarios), scenarios, duration, 0.0, False,
                (0,) * len(scenarios))
 
 

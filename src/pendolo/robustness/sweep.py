@@ -40,9 +40,15 @@ JOB_RIGS = 250
 
 @dataclass(frozen=True)
 class Job:
-    """One batch: a controller spec on some rigs, one scenario per rig."""
+    """One batch: a controller spec on some rigs, one scenario per rig.
+
+    The controller is built once, for ``design``: the rig its owner knows (the nominal
+    one), not each drawn rig, which only the plant is. A design-based law (the built-in
+    LQG, the swing-up's catch) therefore meets rigs it was not made for, as on the bench.
+    """
 
     controller: str
+    design: RigParams
     params: tuple[RigParams, ...]
     scenarios: tuple[str, ...]
     duration: float
@@ -81,19 +87,21 @@ def outcome_of(traj: Trajectory, params: RigParams) -> Outcome:
 
 def run_job(job: Job) -> list[Outcome]:
     """The outcomes of one job's rigs, in order (a Dask task runs exactly this)."""
+    from pendolo.controllers.build import build
     from pendolo.sim.batch import simulate_batch, supports
     from pendolo.sim.scenarios import parse_scenario
 
     n = len(job.params)
     upright = not any(parse_scenario(sc).hanging for sc in job.scenarios)
     if supports(job.controller) and upright:
-        run = simulate_batch(list(job.params), controller=job.controller,
+        controller = build(job.controller, job.design)     # read, never stepped, by the batch
+        run = simulate_batch(list(job.params), controller=[controller] * n,
                              scenario=list(job.scenarios), duration=job.duration,
                              noise=job.noise, delay=job.delay, seed=list(job.seeds))
-        return [outcome_of(run.trajectory(i), job.params[i]) for i in range(n)]
+        return [outcome_of(run.trajectory(i, events=False), job.params[i]) for i in range(n)]
     from pendolo.sim import simulate
 
-    return [outcome_of(simulate(job.params[i], controller=job.controller,
+    return [outcome_of(simulate(job.params[i], controller=build(job.controller, job.design),
                                 scenario=job.scenarios[i], duration=job.duration,
                                 noise=job.noise, delay=job.delay, seed=job.seeds[i]),
                        job.params[i]) for i in range(n)]

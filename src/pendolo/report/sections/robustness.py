@@ -56,8 +56,9 @@ def robustness_section(ctx: Context) -> Section:
     parts: list[Part] = [
         paragraph("A builder knows the rig's masses, the motor's resistance and the friction "
                   f"to perhaps +-{SPREAD_PCT:g} % (the thesis' own R_a is inferred). Each "
-                  f"controller runs on the same {n} random rigs (R_a, b, V_max, M, m, L and K "
-                  "each within the spread), after the thesis' tap; a run succeeds when it ends "
+                  f"controller, built for the nominal rig, is flashed unchanged onto the same {n} "
+                  "random rigs (R_a, b, V_max, M, m, L and K each within the spread) and runs "
+                  "after the thesis' tap; a run succeeds when it ends "
                   "without a fault with the rod within 2 degrees over its last second. Then "
                   "the region of attraction: the initial tilts and rates, the cart at rest in "
                   "the centre, that each controller brings back (docs/robustness.md)."),
