@@ -7,7 +7,13 @@ package (and so ``pendolo --help``) does not pay for numpy, scipy or python-cont
 from __future__ import annotations
 
 import importlib
+import os
 from typing import Any
+
+# The project's matrices are 4x4 to 8x8, which OpenBLAS's threads never speed up; on a
+# small machine those threads, spinning after each call, take a core from the compiled
+# simulators (seen in profiles of pendolo compare). A setting of the user's own wins.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 __version__ = "0.1.0"
 

@@ -129,7 +129,12 @@ def force_per_volt(motor: MotorParams) -> float:
     return motor.K * motor.tau_m / (motor.r * motor.R_a)
 
 
-@functools.lru_cache(maxsize=64)
+EFFECTIVE_CACHE = 2048
+"""Rigs whose rotor-reflected cart-pendulum is kept: more than a sweep's batch, whose
+passes (constants, sub-steps, currents) each ask for every rig of it in turn."""
+
+
+@functools.lru_cache(maxsize=EFFECTIVE_CACHE)
 def _effective(cartpole: CartPoleParams, motor: MotorParams) -> CartPoleParams:
     return replace(cartpole, M=cartpole.M + reflected_mass(motor),
                    b=cartpole.b + reflected_damping(motor))
