@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -51,6 +52,21 @@ def test_the_supply_energy_of_a_run_by_hand():
     expect = float(np.sum(np.clip(V * i, 0, None)) * p.timing.T_s)
     assert supply_energy(tr, p) == pytest.approx(expect, rel=1e-12)
     assert 0.5 < expect < 5.0                  # the 75 ms at full duty after the tap: ~1.7 J
+
+
+def test_the_supply_energy_with_an_inductive_motor_uses_the_recorded_current():
+    # with L_a > 0 the current is a state (thesis ch. 8, V = R_a i + L_a di/dt + K omega):
+    # the run records it, and the power is the bridge's voltage times that current
+    p = preset()
+    p = replace(p, motor=replace(p.motor, L_a=2e-3))
+    tr = simulate(p, controller="cascade:tuned", scenario="tap", duration=3.0)
+    assert tr.i_a is not None and np.max(np.abs(tr.i_a)) > 0.5
+    V = np.clip(tr.duty, -1, 1) * p.motor.V_max
+    expect = float(np.sum(np.clip(V * tr.i_a, 0, None)) * p.timing.T_s)
+    assert supply_energy(tr, p) == pytest.approx(expect, rel=1e-12)
+    assert simulate(preset(), duration=0.1).i_a is None
+    with pytest.raises(ValueError, match="no current"):
+        supply_energy(replace(tr, i_a=None), p)
 
 
 def test_percentiles_skip_runs_that_never_settled():

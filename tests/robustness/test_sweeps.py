@@ -8,6 +8,7 @@ import socket
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -53,6 +54,14 @@ def test_compare_flashes_the_nominal_design_onto_every_drawn_rig():
            for p, s in zip(drawn, seeds, strict=True)]
     assert found.outcomes["lqg"] == nominal
     assert nominal != own
+
+
+def test_compare_takes_a_motor_with_an_inductance():
+    # L_a > 0: the current is a state, which the batch records for the supply's energy
+    p = preset()
+    p = replace(p, motor=replace(p.motor, L_a=2e-3))
+    found = compare(p, ["cascade:tuned"], rigs=2, spread_pct=5.0, seed=2, duration=2.0)
+    assert all(o.energy_J > 0.5 for o in found.outcomes["cascade:tuned"])
 
 
 def test_compare_is_the_same_for_a_seed_and_names_every_field():

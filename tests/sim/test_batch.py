@@ -38,9 +38,11 @@ def _cases() -> list[tuple[str, Any, Any, dict[str, Any]]]:
     slow = replace(p, motor=replace(p.motor, R_a=1.2 * p.motor.R_a))
     berk = replace(gain_preset("tuned"), scaling="berk")
     per_sample = replace(gain_preset("practical"), scaling="per-sample")
+    inductive = replace(p, motor=replace(p.motor, L_a=2e-3))       # the current a state
     return [
         ("tuned", p, lambda r: build("cascade:tuned", r), {}),
         ("tuned, late", slow, lambda r: build("cascade:tuned", r), {"delay": True}),
+        ("tuned, inductive", inductive, lambda r: build("cascade:tuned", r), {}),
         ("tuned, jitter", p, lambda r: build("cascade:tuned", r), {"noise": 0.3, "seed": 3}),
         ("practical", p, lambda r: build("cascade:practical", r), {}),       # switches
         ("berk", p, lambda r: build_cascade(berk, r), {}),
@@ -74,6 +76,9 @@ def test_batch_is_the_single_run_simulator_sample_by_sample(scenario: str) -> No
         for key, values in ref.telemetry.items():
             np.testing.assert_allclose(ours.telemetry[key], values, rtol=0, atol=1e-12,
                                        err_msg=f"{name}: {key}")
+        assert (ours.i_a is None) == (ref.i_a is None) == (rig.motor.L_a == 0.0), name
+        if ref.i_a is not None:
+            np.testing.assert_allclose(ours.i_a, ref.i_a, rtol=0, atol=1e-12, err_msg=name)
         assert ours.mode == ref.mode, name
         assert ours.events == ref.events, name
         assert ours.disturbance_t == ref.disturbance_t

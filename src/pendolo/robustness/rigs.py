@@ -16,8 +16,7 @@ import numpy as np
 
 from pendolo.errors import InputError
 from pendolo.params import RigParams
-from pendolo.physics.motor import armature_voltage, motor_speed
-from pendolo.physics.rig import rig_current
+from pendolo.physics.motor import armature_of, armature_voltage_of, check_bridge, motor_speed_of
 
 if TYPE_CHECKING:
     from pendolo.sim.trajectory import Trajectory
@@ -69,14 +68,20 @@ def supply_energy(traj: Trajectory, params: RigParams, *, bridge: str = "brake")
     """Energy drawn from the supply over the run [J]: the bridge's power, where positive.
 
     Per sample, the bridge's output voltage at the commanded duty times the armature current
-    (with ``L_a = 0`` the current follows the voltage and the back EMF at once), held for
-    ``T_s``; power the motor sends back while braking is not counted as returned (a
-    bench supply does not take it).
+    (with ``L_a = 0`` the current follows the voltage and the back EMF at once; with
+    ``L_a > 0`` it is the run's recorded current, ``traj.i_a``), held for ``T_s``; power
+    the motor sends back while braking is not counted as returned (a bench supply does not
+    take it). The motor's own laws on the run's arrays (:mod:`pendolo.physics.motor`).
     """
-    state = np.column_stack([traj.x, traj.x_dot, traj.theta, traj.theta_dot])
-    current = rig_current(state, traj.duty, params, bridge=bridge)
-    volts = armature_voltage(traj.duty, motor_speed(traj.x_dot, params.motor), params.motor,
-                             bridge=bridge)
+    check_bridge(bridge)
+    mo = params.motor
+    if mo.L_a > 0.0 and traj.i_a is None:
+        raise ValueError("supply_energy: the motor has an inductance (L_a > 0) but the run "
+                         "recorded no current (traj.i_a)")
+    omega = motor_speed_of(traj.x_dot, mo.tau_m, mo.r)
+    volts = armature_voltage_of(traj.duty, omega, mo.K, mo.V_max, mo.dead_band,
+                                bridge == "coast")
+    current, _ = armature_of(volts, omega, traj.i_a, mo.K, mo.R_a, mo.L_a)
     power = np.asarray(volts, dtype=float) * np.asarray(current, dtype=float)
     T = float(traj.t[1] - traj.t[0]) if traj.t.size > 1 else 0.0
     return float(np.sum(np.clip(power, 0.0, None)) * T)

@@ -51,7 +51,7 @@ from numpy.typing import NDArray
 
 from pendolo.errors import InputError, SimulationError
 from pendolo.params import RigParams, TimingParams, preset, q_of
-from pendolo.physics.layout import RC, STATE_SIZE, pack_many
+from pendolo.physics.layout import RC, RS, STATE_SIZE, pack_many
 from pendolo.physics.rig import H_MAX, rest_state, rig_tap
 from pendolo.physics.sensors import TIME_TOL
 from pendolo.sim import fastsensors as _fastsensors
@@ -404,7 +404,8 @@ def _closed_loop(C: Any, nsub: Any, h: Any, T: float, samples: Any, start_k: Any
             v[V_DUTY] = duty
             for j in range(tel.shape[0]):
                 rec_tel[i, k, j] = tel[j]
-            rec_s[i, k, 0], rec_s[i, k, 1], rec_s[i, k, 2], rec_s[i, k, 3] = s[0], s[1], s[2], s[3]
+            for q in range(STATE_SIZE):
+                rec_s[i, k, q] = s[q]
             rec_u[i, k] = duty
             rec_ticks[i, k, 0], rec_ticks[i, k, 1] = x_ticks, phi_ticks
             rec_sw[i, k, 0], rec_sw[i, k, 1] = left, right
@@ -606,7 +607,8 @@ class BatchRun:
 
     t: Array
     state: Array
-    """``(rigs, samples, 4)``: ``x, x_dot, theta, theta_dot`` [SI]."""
+    """``(rigs, samples, 5)``: the rig's state, ``x, x_dot, theta, theta_dot, i_a`` [SI]
+    (:data:`pendolo.physics.layout.RS`; ``i_a`` is a current only where :attr:`inductive`)."""
     duty: Array
     ticks: Any
     """``(rigs, samples, 2)``: the counts the controller read, cart and rod."""
@@ -627,6 +629,8 @@ class BatchRun:
     samples: NDArray[np.int64]
     """Each rig's samples: its run is the first ``samples[i]`` (the rest is padding)."""
     meta: list[dict[str, Any]]
+    inductive: NDArray[np.bool_]
+    """Whether each rig's motor has an inductance (``L_a > 0``): its current is a state."""
 
     @property
     def rigs(self) -> int:
@@ -671,6 +675,7 @@ class BatchRun:
                           theta=s_[:, 2].copy(), theta_dot=s_[:, 3].copy(),
                           duty=duty.copy(), x_ticks=ticks[:, 0].copy(),
                           phi_ticks=ticks[:, 1].copy(), telemetry=tel, mode=modes,
+                          i_a=s_[:, RS.i_a].copy() if self.inductive[i] else None,
                           events=kept, disturbance_t=release_t, meta=dict(self.meta[i]))
 
 
@@ -843,7 +848,7 @@ def simulate_batch(params: Sequence[RigParams] | RigParams | None = None, *,
             uniforms[i] = np.random.default_rng([seeds[i], 1]).random((K, 2))
     sensors = sensor_rows(rigs, T)
     hist = np.zeros((n, 2, int(sensors[:, S_DELAY].max()) + 1), dtype=np.int8)
-    rec_s = np.zeros((n, K, 4))
+    rec_s = np.zeros((n, K, STATE_SIZE))
     rec_u = np.zeros((n, K))
     rec_ticks = np.zeros((n, K, 2))
     rec_sw = np.zeros((n, K, 2), dtype=np.bool_)
@@ -870,16 +875,17 @@ def simulate_batch(params: Sequence[RigParams] | RigParams | None = None, *,
                                float(laws.sup[i, P_STALL_DUTY]))
         faults.append(kind)
         details.append(detail)
-    s0 = rigs[0].sensors
     meta = [{"scenario": scenarios[i].name, "controller": controller if isinstance(controller, str)
              else type(controllers[i]).__name__, "final_mode": MODES[int(rec_mode[i, -1])],
              "fault": faults[i], "fault_reason": details[i],
-             "ticks_per_rev": rigs[i].sensors.ticks_per_rev, "x_stop": s0.x_stop,
-             "switch_x": s0.switch_x, "T_s": T, "duration": duration, "delay": delays[i],
+             "ticks_per_rev": rigs[i].sensors.ticks_per_rev,
+             "x_stop": rigs[i].sensors.x_stop, "switch_x": rigs[i].sensors.switch_x, "T_s": T,
+             "duration": duration, "delay": delays[i],
              "ideal_sensing": ideal_sensing, "noise": noises[i], "bridge": bridge,
              "substeps": int(nsub[i]), "integrator": "rk4-batch",
              "telemetry": laws.telemetry[i]} for i in range(n)]
     return BatchRun(t=np.arange(K, dtype=float) * T, state=rec_s, duty=rec_u, ticks=rec_ticks,
                     switches=rec_sw, mode=rec_mode, end_stop=rec_stop, telemetry=rec_tel,
                     telemetry_names=laws.telemetry, fault=faults, fault_detail=details,
-                    release_t=release_t, samples=samples, meta=meta)
+                    release_t=release_t, samples=samples, meta=meta,
+                    inductive=C[:, RC.L_a] > 0.0)

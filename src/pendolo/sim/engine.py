@@ -86,8 +86,9 @@ class _Recorder:
     read pressed, the duty at +-1.
     """
 
-    def __init__(self, telemetry: tuple[str, ...] = ()) -> None:
+    def __init__(self, telemetry: tuple[str, ...] = (), *, inductive: bool = False) -> None:
         self.telemetry = telemetry
+        self.inductive = inductive                # the state's current is kept (L_a > 0)
         self.rows: list[tuple[float, ...]] = []
         self.modes: list[str] = []
         self.events: list[Event] = []
@@ -146,7 +147,7 @@ class _Recorder:
             telemetry: dict[str, float], mode: str) -> None:
         """One sample (``s`` the state as floats); ``telemetry``'s names are those the
         recorder was made with."""
-        self.rows.append((t, s[0], s[1], s[2], s[3], duty, x_ticks, phi_ticks,
+        self.rows.append((t, s[0], s[1], s[2], s[3], duty, x_ticks, phi_ticks, s[4],
                           *telemetry.values()))
         self.modes.append(mode)
 
@@ -162,7 +163,7 @@ class _Recorder:
         self.events.append(Event(kind, t, detail))
 
     def trajectory(self, disturbance_t: float, meta: dict[str, Any]) -> Trajectory:
-        width = 8 + len(self.telemetry)
+        width = 9 + len(self.telemetry)
         if any(len(r) != width for r in self.rows):
             raise ValueError(f"the controller's telemetry changed its names during the run "
                              f"(expected {list(self.telemetry)})")
@@ -172,8 +173,8 @@ class _Recorder:
                   else e for i, e in enumerate(self.events)]
         return Trajectory(t=a[:, 0], x=a[:, 1], x_dot=a[:, 2], theta=a[:, 3], theta_dot=a[:, 4],
                           duty=a[:, 5], x_ticks=a[:, 6], phi_ticks=a[:, 7],
-                          telemetry={n: a[:, 8 + i] for i, n in enumerate(self.telemetry)},
-                          mode=self.modes, events=events,
+                          telemetry={n: a[:, 9 + i] for i, n in enumerate(self.telemetry)},
+                          i_a=a[:, 8] if self.inductive else None, mode=self.modes, events=events,
                           disturbance_t=disturbance_t, meta=meta)
 
 
@@ -251,7 +252,7 @@ def simulate(params: RigParams | None = None, *, gains: Any = "theory",
         rig.release_after = ctrl.calibration_samples     # the hand lets go in RUN
     ctrl.reset()
     status = ctrl.status
-    rec = _Recorder(tuple(status.telemetry))
+    rec = _Recorder(tuple(status.telemetry), inductive=rig.params.motor.L_a > 0.0)
     rec.mode = status.mode
     telemetry = status.telemetry
     control, advance, row, observe = ctrl.step, rig.advance, rec.row, rec.observe

@@ -176,6 +176,10 @@ class Trajectory:
     mode: list[str]
     telemetry: dict[str, Array] = field(default_factory=dict)
     """The controller's telemetry, one array per name (``status.telemetry``)."""
+    i_a: Array | None = None
+    """The armature current at each sample [A], a state of the rig when its motor has an
+    inductance (``L_a > 0``); None when ``L_a = 0``, where the current follows the
+    voltage and the back EMF at once (:func:`pendolo.physics.rig.rig_current`)."""
     events: list[Event] = field(default_factory=list)
     disturbance_t: float = 0.0
     meta: dict[str, Any] = field(default_factory=dict)
