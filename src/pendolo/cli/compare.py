@@ -4,9 +4,14 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from pendolo.cli._common import PNG, add_json, load, outputs, print_json, scenario_option
 from pendolo.errors import InputError
+
+if TYPE_CHECKING:
+    from pendolo.params import RigParams
 
 NAME = "compare"
 HELP = ("every controller, built for --params, on the same N random rigs (R_a, b, V_max, M, "
@@ -58,6 +63,18 @@ def check_sweep(args: argparse.Namespace) -> None:
                          "got ''")
 
 
+def check_specs(option: str, specs: Sequence[str], params: RigParams) -> None:
+    """Every controller spec builds for the rig, before any sweep; an error names
+    ``option`` (compare's and roa's)."""
+    from pendolo.controllers.build import build
+
+    for spec in specs:
+        try:
+            build(spec, params)
+        except InputError as exc:
+            raise InputError(f"{option}: {exc}") from None
+
+
 def run(args: argparse.Namespace) -> int:
     params = load(args)
     from pendolo.cli._common import check_number
@@ -78,13 +95,7 @@ def run(args: argparse.Namespace) -> int:
                          f"{args.controllers!r}")
     plan = outputs(args)
     png = plan.file("--plot", args.plot, suffixes=PNG)
-    from pendolo.controllers.build import build
-
-    for spec in specs:                              # bad specs fail before the sweep
-        try:
-            build(spec, params)
-        except InputError as exc:
-            raise InputError(f"--controllers: {exc}") from None
+    check_specs("--controllers", specs, params)
     result = compare(params, specs, rigs=args.rigs, spread_pct=args.spread,
                      scenario=args.scenario, duration=args.duration, noise=args.noise,
                      delay=args.delay, seed=args.seed, scheduler=args.scheduler,

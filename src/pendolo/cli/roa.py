@@ -13,8 +13,7 @@ from pendolo.cli._common import (
     outputs,
     print_json,
 )
-from pendolo.cli.compare import add_scheduler, check_sweep
-from pendolo.errors import InputError
+from pendolo.cli.compare import add_scheduler, check_specs, check_sweep
 
 NAME = "roa"
 HELP = ("the initial states (phi0, phi_dot0), cart at rest in the centre, that a controller "
@@ -46,12 +45,7 @@ def run(args: argparse.Namespace) -> int:
     check_number("--phi-max", args.phi_max, lo=1.0, hi=90.0, unit="deg")
     check_number("--rate-max", args.rate_max, lo=0.1, hi=20.0, unit="rad/s")
     check_sweep(args)
-    from pendolo.controllers.build import build
-
-    try:
-        build(args.controller, params)
-    except InputError as exc:
-        raise InputError(f"--controller: {exc}") from None
+    check_specs("--controller", [args.controller], params)
     plan = outputs(args)
     png = plan.file("--plot", args.plot, suffixes=PNG)
     region = roa(params, args.controller, grid=grid, phi_max_deg=args.phi_max,
