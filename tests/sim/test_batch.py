@@ -251,3 +251,19 @@ def test_the_cached_kernels_hash_the_sensors_module_they_compile_from() -> None:
     assert named != _cache_safe(batch._closed_loop).__name__
     assert gym_kernel.step.py_func.__name__ == _cache_safe(gym_kernel._step, batch,
                                                             fastsensors).__name__
+
+
+def test_a_batch_without_telemetry_runs_the_same() -> None:
+    # a sweep leaves the laws' telemetry out: the same runs, an empty telemetry
+    p = preset()
+    rigs = [p, replace(p, motor=replace(p.motor, R_a=1.2 * p.motor.R_a))]
+    full = simulate_batch(rigs, controller="lqg", scenario="tilt:3", duration=3.0)
+    lean = simulate_batch(rigs, controller="lqg", scenario="tilt:3", duration=3.0,
+                          telemetry=False)
+    assert full.telemetry.shape[1] == full.duty.shape[1] and lean.telemetry.shape[1] == 0
+    for i in range(2):
+        a, b = full.trajectory(i), lean.trajectory(i)
+        assert a.telemetry and b.telemetry == {} and b.meta["telemetry"] == []
+        for column in COLUMNS:
+            np.testing.assert_array_equal(getattr(a, column), getattr(b, column))
+        assert a.mode == b.mode and a.events == b.events and a.metrics() == b.metrics()

@@ -97,7 +97,8 @@ def run_job(job: Job) -> list[Outcome]:
         controller = build(job.controller, job.design)     # read, never stepped, by the batch
         run = simulate_batch(list(job.params), controller=[controller] * n,
                              scenario=list(job.scenarios), duration=job.duration,
-                             noise=job.noise, delay=job.delay, seed=list(job.seeds))
+                             noise=job.noise, delay=job.delay, seed=list(job.seeds),
+                             telemetry=False)
         return [outcome_of(run.trajectory(i, events=False), job.params[i]) for i in range(n)]
     from pendolo.sim import simulate
 

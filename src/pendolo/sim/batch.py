@@ -402,8 +402,9 @@ def _closed_loop(C: Any, nsub: Any, h: Any, T: float, samples: Any, start_k: Any
                 duty = _run(v, sp, law, pp, pid_state, g, lqg_A[i], lqg_B[i], lqg_M[i],
                             lqg_K[i], lqg_C[i], x_hat, pred, extra, tel, x_ticks, phi_ticks)
             v[V_DUTY] = duty
-            for j in range(tel.shape[0]):
-                rec_tel[i, k, j] = tel[j]
+            if rec_tel.shape[1] > 0:                 # the telemetry is recorded
+                for j in range(tel.shape[0]):
+                    rec_tel[i, k, j] = tel[j]
             for q in range(STATE_SIZE):
                 rec_s[i, k, q] = s[q]
             rec_u[i, k] = duty
@@ -619,7 +620,8 @@ class BatchRun:
     end_stop: NDArray[np.int8]
     """-1/+1: the cart hit the left/right stop in the period ending at the sample."""
     telemetry: Array
-    """``(rigs, samples, width)``: each law's telemetry (names in :attr:`telemetry_names`)."""
+    """``(rigs, samples, width)``: each law's telemetry (names in :attr:`telemetry_names`);
+    ``(rigs, 0, width)`` when it was not recorded."""
     telemetry_names: list[list[str]]
     fault: list[str | None]
     """Each rig's fault kind at the end (``None``: none)."""
@@ -670,7 +672,8 @@ class BatchRun:
         kept = [replace(e, t_end=t_last) if j in open_spans and e.t_end is None else e
                 for j, e in enumerate(rec.events)]
         s_, ticks = self.state[i, :n], self.ticks[i, :n]
-        tel = {name: self.telemetry[i, :n, j].copy() for j, name in enumerate(names)}
+        tel = ({name: self.telemetry[i, :n, j].copy() for j, name in enumerate(names)}
+               if self.telemetry.shape[1] else {})
         return Trajectory(t=t.copy(), x=s_[:, 0].copy(), x_dot=s_[:, 1].copy(),
                           theta=s_[:, 2].copy(), theta_dot=s_[:, 3].copy(),
                           duty=duty.copy(), x_ticks=ticks[:, 0].copy(),
@@ -754,7 +757,7 @@ def simulate_batch(params: Sequence[RigParams] | RigParams | None = None, *,
                    miss_probability: float | Sequence[float] = 0.0,
                    delay: bool | Sequence[bool] = False, ideal_sensing: bool = False,
                    bridge: str = "brake", seed: int | Sequence[int] = 0,
-                   h_max: float = H_MAX) -> BatchRun:
+                   h_max: float = H_MAX, telemetry: bool = True) -> BatchRun:
     """:func:`pendolo.sim.simulate` for many rigs at once, on the compiled kernel.
 
     Parameters
@@ -771,6 +774,11 @@ def simulate_batch(params: Sequence[RigParams] | RigParams | None = None, *,
         As :func:`pendolo.sim.simulate`: one value, or one per rig.
     h_max : float
         Largest RK4 sub-step [s] (:data:`~pendolo.physics.rig.H_MAX` as the simulator).
+    telemetry : bool
+        Record each law's telemetry (the cascade's setpoint, the LQG's estimate). False
+        leaves it out, and the trajectories' ``telemetry`` empty: a sweep that reads the
+        state, duty and modes only writes half the memory (the LQG's nine numbers per
+        sample are most of a record).
 
     Returns
     -------
@@ -822,7 +830,7 @@ def simulate_batch(params: Sequence[RigParams] | RigParams | None = None, *,
     samples = np.array([_samples(float(r), duration, T) for r in release_t], dtype=np.int64)
     K = int(samples.max())
     width = max(len(names) for names in laws.telemetry)
-    if n * K * (12 + width) > MAX_CELLS:
+    if n * K * (12 + (width if telemetry else 0)) > MAX_CELLS:
         raise InputError(f"a batch of {n} rigs x {K} samples records more than {MAX_CELLS:.3g} "
                          "numbers; split it")
     released = np.empty((n, STATE_SIZE))
@@ -854,7 +862,7 @@ def simulate_batch(params: Sequence[RigParams] | RigParams | None = None, *,
     rec_sw = np.zeros((n, K, 2), dtype=np.bool_)
     rec_mode = np.zeros((n, K), dtype=np.int8)
     rec_stop = np.zeros((n, K), dtype=np.int8)
-    rec_tel = np.zeros((n, K, width))
+    rec_tel = np.zeros((n, K if telemetry else 0, width))
     sup_state = np.zeros((n, 9))
     bad = np.full(n, -1, dtype=np.int64)
     closed_loop(C, nsub, h, T, samples, start_k, release_after, released, pulse,
@@ -883,7 +891,7 @@ def simulate_batch(params: Sequence[RigParams] | RigParams | None = None, *,
              "duration": duration, "delay": delays[i],
              "ideal_sensing": ideal_sensing, "noise": noises[i], "bridge": bridge,
              "substeps": int(nsub[i]), "integrator": "rk4-batch",
-             "telemetry": laws.telemetry[i]} for i in range(n)]
+             "telemetry": laws.telemetry[i] if telemetry else []} for i in range(n)]
     return BatchRun(t=np.arange(K, dtype=float) * T, state=rec_s, duty=rec_u, ticks=rec_ticks,
                     switches=rec_sw, mode=rec_mode, end_stop=rec_stop, telemetry=rec_tel,
                     telemetry_names=laws.telemetry, fault=faults, fault_detail=details,
