@@ -124,7 +124,7 @@ def _npz(arrays: dict[str, Any]) -> bytes:
 def _bad_files() -> list[tuple[str, Any, tuple[str, ...]]]:
     good = _arrays(_file(_policies(0, 1)))
     changed: list[tuple[str, Any, tuple[str, ...]]] = [
-        ("text", b"not a zip", ("not a policy file",)),
+        ("text", b"not a zip", ("not a policy file", "not a numpy .npz archive", "b'not a zi'")),
         ("missing", {k: v for k, v in good.items() if k != "scale"},
          ("missing key 'scale'",)),
         ("unknown", good | {"gain": np.array(1.0)}, ("unknown key 'gain'",)),
@@ -132,7 +132,7 @@ def _bad_files() -> list[tuple[str, Any, tuple[str, ...]]]:
          ("key 'format' must be 'pendolo-policy-1'", "got 'pendolo-policy-0'")),
         ("shape", good | {"W0": np.zeros((1, 4))},
          ("key 'W0' must be an array of shape (n, 6)", "got float64 of shape (1, 4)")),
-        ("nan", good | {"b0": np.array([np.nan])}, ("key 'b0' must be finite", "nan")),
+        ("nan", good | {"b0": np.array([np.nan])}, ("key 'b0' must be finite, got nan",)),
         ("ts", good | {"T_s": np.array(-0.005)}, ("key 'T_s' must be > 0", "-0.005")),
         ("limit", good | {"duty_limit": np.array(2.0)},
          ("key 'duty_limit' must be in (0, 1]", "2.0")),
@@ -157,6 +157,7 @@ def test_bad_policy_files_name_file_key_rule_value(tmp_path: Path, name: str, co
         load_policy(path)
     message = str(caught.value)
     assert message.startswith(str(path)) and "\n" not in message
+    assert "np.float64" not in message                  # plain numbers, as the user wrote
     for word in words:
         assert word in message, message
 

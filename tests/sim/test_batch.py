@@ -267,3 +267,14 @@ def test_a_batch_without_telemetry_runs_the_same() -> None:
         for column in COLUMNS:
             np.testing.assert_array_equal(getattr(a, column), getattr(b, column))
         assert a.mode == b.mode and a.events == b.events and a.metrics() == b.metrics()
+
+
+def test_a_batch_that_diverges_says_when_and_where_in_plain_numbers() -> None:
+    # a rod of 10 kg on a 10 g cart, 1 cm long, all within the ranges: too stiff for RK4
+    from pendolo.errors import SimulationError
+    from pendolo.params import params_from_mapping
+
+    light = params_from_mapping({"cartpole": {"M": 0.01, "m": 10.0, "L": 0.01, "I": 0.0}})
+    with pytest.raises(SimulationError, match=r"rig 0: the state became non-finite") as caught:
+        simulate_batch([light], controller="cascade:tuned", scenario="tilt:1", duration=2.0)
+    assert "np.float64" not in str(caught.value) and "x = " in str(caught.value)

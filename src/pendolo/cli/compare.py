@@ -42,7 +42,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", default="tap", metavar="SCENARIO",
                         help="as for pendolo simulate (default tap)")
     parser.add_argument("--duration", type=float, default=10.0, metavar="S",
-                        help="simulated time after the release [s], 0.5 to 600 (default 10)")
+                        help="simulated time after the release [s], 2 to 600 (default 10); "
+                             "a run succeeds when its last second is balanced")
     parser.add_argument("--noise", type=float, default=0.0, metavar="TICKS",
                         help="encoder edge jitter [ticks], 0 to 100 (default 0)")
     parser.add_argument("--delay", action="store_true", help="each duty one sample late")
@@ -53,14 +54,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--plot", metavar="F.png", help="box plots per quantity")
 
 
+MIN_DURATION_S = 2.0
+"""Shortest sweep run [s]: success is judged over the last second, which must come after
+a second of recovery from the release."""
+
+
 def check_sweep(args: argparse.Namespace) -> None:
     """The options compare and roa share, before any work."""
     from pendolo.cli._common import check_number
+    from pendolo.robustness.sweep import check_scheduler
 
-    check_number("--duration", args.duration, lo=0.5, hi=600.0, unit="s")
-    if getattr(args, "scheduler", None) is not None and not args.scheduler.strip():
-        raise InputError("--scheduler must be an address such as tcp://127.0.0.1:8786, "
-                         "got ''")
+    check_number("--duration", args.duration, lo=MIN_DURATION_S, hi=600.0, unit="s")
+    if getattr(args, "scheduler", None) is not None:
+        check_scheduler(args.scheduler)
 
 
 def check_specs(option: str, specs: Sequence[str], params: RigParams) -> None:
@@ -95,7 +101,9 @@ def run(args: argparse.Namespace) -> int:
                          f"{args.controllers!r}")
     plan = outputs(args)
     png = plan.file("--plot", args.plot, suffixes=PNG)
-    check_specs("--controllers", specs, params)
+    check_specs("--controllers" if args.controllers is not None else
+                f"the default controllers ({', '.join(specs)}; choose with --controllers)",
+                specs, params)
     result = compare(params, specs, rigs=args.rigs, spread_pct=args.spread,
                      scenario=args.scenario, duration=args.duration, noise=args.noise,
                      delay=args.delay, seed=args.seed, scheduler=args.scheduler,

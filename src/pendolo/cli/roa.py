@@ -31,7 +31,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rate-max", type=float, default=3.0, metavar="RAD_S",
                         help="rates from -RAD_S to +RAD_S, 0.1 to 20 (default 3)")
     parser.add_argument("--duration", type=float, default=10.0, metavar="S",
-                        help="simulated time after the release [s], 0.5 to 600 (default 10)")
+                        help="simulated time after the release [s], 2 to 600 (default 10); "
+                             "a state is recovered when the run's last second is balanced")
     add_scheduler(parser)
     add_json(parser)
     parser.add_argument("--plot", metavar="F.png", help="the region, with its boundary")

@@ -100,7 +100,7 @@ def _floats(where: str, key: str, value: np.ndarray, shape: tuple[int | None, ..
     data = value.astype(float)
     if not np.all(np.isfinite(data)):
         raise InputError(f"{where}: key {key!r} must be finite, got "
-                         f"{data.ravel()[~np.isfinite(data.ravel())][0]!r}")
+                         f"{float(data.ravel()[~np.isfinite(data.ravel())][0])!r}")
     return data.tolist()
 
 
@@ -126,6 +126,9 @@ def _layers(where: str, arrays: dict[str, np.ndarray]) -> list[tuple[Any, Any]]:
 
 
 def _read(where: str, data: bytes) -> dict[str, np.ndarray]:
+    if not data.startswith(b"PK\x03\x04"):         # an .npz is a zip archive
+        raise InputError(f"{where}: not a policy file: not a numpy .npz archive (a zip file "
+                         f"starts with PK), got {len(data)} bytes starting {data[:8]!r}")
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as archive:
             return {key: archive[key] for key in archive.files}

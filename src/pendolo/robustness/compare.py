@@ -67,6 +67,10 @@ def compare(params: RigParams, controllers: Sequence[str], *, rigs: int = 100,
     parse_scenario(scenario)
     if not controllers:
         raise InputError("--controllers must name at least one controller")
+    twice = sorted({spec for spec in controllers if list(controllers).count(spec) > 1})
+    if twice:                                    # the outcomes are kept by spec
+        raise InputError(f"--controllers must name each controller once, got "
+                         f"{', '.join(map(repr, twice))} more than once")
     for spec in controllers:
         build(spec, params)                      # a bad spec fails before any run
     drawn = random_rigs(params, rigs, spread_pct, seed)

@@ -24,8 +24,8 @@ from pendolo.params import RigParams
 from pendolo.robustness.rigs import supply_energy
 from pendolo.sim.trajectory import Trajectory
 
-__all__ = ["BALANCED_DEG", "CONNECT_S", "JOB_RIGS", "Job", "Outcome", "outcome_of", "percentiles",
-           "run_job", "run_jobs"]
+__all__ = ["BALANCED_DEG", "CONNECT_S", "JOB_RIGS", "SCHEMES", "Job", "Outcome",
+           "check_scheduler", "outcome_of", "percentiles", "run_job", "run_jobs"]
 
 BALANCED_DEG = 2.0
 """A run succeeds when it ends without a fault and ``|phi| <= BALANCED_DEG`` over its last
@@ -138,8 +138,32 @@ def run_jobs(jobs: Sequence[Job], *, scheduler: str | None = None,
     return _run_on_dask(jobs, scheduler, report)
 
 
+SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+"""The transports a Dask scheduler's address may name."""
+
+
+def check_scheduler(address: str) -> None:
+    """Reject a scheduler address that is not ``SCHEME://HOST:PORT`` before any connection.
+
+    >>> check_scheduler("tcp://127.0.0.1:8786")
+    >>> try:
+    ...     check_scheduler("tcp://127.0.0.1")
+    ... except InputError as exc:
+    ...     print(str(exc)[-39:])
+    PORT 1 to 65535), got 'tcp://127.0.0.1'
+    """
+    scheme, sep, rest = address.partition("://")
+    host, colon, port = rest.rpartition(":")
+    if not (sep and scheme in SCHEMES and colon and host.strip("[]") and port.isdigit()
+            and 1 <= int(port) <= 65535):
+        raise InputError(f"--scheduler must be an address SCHEME://HOST:PORT (SCHEME "
+                         f"{', '.join(SCHEMES[:-1])} or {SCHEMES[-1]}; PORT 1 to 65535), got "
+                         f"{address!r}")
+
+
 def _run_on_dask(jobs: Sequence[Job], scheduler: str,
                  report: Callable[[int], None]) -> list[list[Outcome]]:
+    check_scheduler(scheduler)
     try:
         from distributed import Client
     except ImportError:
@@ -147,7 +171,7 @@ def _run_on_dask(jobs: Sequence[Job], scheduler: str,
                          "pendolo[dask]") from None
     try:
         client = Client(scheduler, timeout=f"{CONNECT_S:g}s", set_as_default=False)
-    except (OSError, TimeoutError) as exc:
+    except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(f"--scheduler {scheduler}: no Dask scheduler answers there "
                          f"({type(exc).__name__}: {exc})") from None
     try:

@@ -874,8 +874,8 @@ def simulate_batch(params: Sequence[RigParams] | RigParams | None = None, *,
         k = int(bad[i])
         raise SimulationError(
             f"rig {i}: the state became non-finite between t = {k * T:.4f} s and "
-            f"{(k + 1) * T:.4f} s, from x = {rec_s[i, k, 0]!r} m, theta = "
-            f"{rec_s[i, k, 2]!r} rad, duty = {rec_u[i, k]!r}")
+            f"{(k + 1) * T:.4f} s, from x = {float(rec_s[i, k, 0])!r} m, theta = "
+            f"{float(rec_s[i, k, 2])!r} rad, duty = {float(rec_u[i, k])!r}")
     faults, details = [], []
     for i in range(n):
         kind, detail = _detail(int(sup_state[i, V_FAULT]), float(sup_state[i, V_FAULT_VALUE]),
