@@ -199,3 +199,16 @@ def test_descriptions_follow_the_values():
     thesis = {f"{f.section}.{f.name}": f.doc for f in fields_of(preset())}
     assert docs["motor.K"] == thesis["motor.K"] and "(" in thesis["motor.K"]
     assert "inferred" in thesis["motor.R_a"]
+
+
+def test_the_rotor_seen_at_the_cart_stays_within_the_carts_ranges():
+    # J_m (tau_m / r)^2 adds to M and beta (tau_m / r)^2 to b (thesis ch. 9, the gearing
+    # tau_m / r = 3 / 0.015 = 200): a rotor within its own range can still make the cart
+    # heavier than M's range; the error names the rotor's key and the largest it may be
+    with pytest.raises(ParameterError, match=r"motor\.J_m must keep cartpole\.M .* "
+                                             r"motor\.J_m <= 0\.00124 kg m\^2 .* got 1\.0"):
+        params_from_mapping({"motor": {"J_m": 1.0}})
+    with pytest.raises(ParameterError, match=r"motor\.beta must keep cartpole\.b .* got 0\.1"):
+        params_from_mapping({"motor": {"beta": 0.1}})
+    ok = params_from_mapping({"motor": {"J_m": 1e-3, "beta": 1e-4}})
+    assert ok.cartpole.M + ok.motor.J_m * 200**2 == pytest.approx(40.564)

@@ -274,6 +274,24 @@ class RigParams:
     sensors: SensorParams = field(default_factory=SensorParams)
     timing: TimingParams = field(default_factory=TimingParams)
 
+    def __post_init__(self) -> None:
+        # The rotor, seen at the cart through the gearing, adds J_m (tau_m/r)^2 to the
+        # cart's mass and beta (tau_m/r)^2 to its damping (the effective cart-pendulum the
+        # equations use): the sums must stay within M's and b's own ranges.
+        mo, cp = self.motor, self.cartpole
+        gear2 = (mo.tau_m / mo.r) ** 2
+        for rotor, cart in (("J_m", "M"), ("beta", "b")):
+            meta = next(f.metadata for f in fields(cp) if f.name == cart)
+            own, value = getattr(cp, cart), getattr(mo, rotor)
+            if own + value * gear2 > meta["hi"]:
+                unit = next(f.metadata["unit"] for f in fields(mo) if f.name == rotor)
+                raise ParameterError(
+                    f"motor.{rotor} must keep cartpole.{cart} + motor.{rotor} (tau_m / r)^2 "
+                    f"<= {meta['hi']:g} {meta['unit']} (the rotor seen at the cart): "
+                    f"motor.{rotor} <= {(meta['hi'] - own) / gear2:.3g} {unit} with "
+                    f"cartpole.{cart} = {own:g} and tau_m / r = {math.sqrt(gear2):g}, "
+                    f"got {value!r}")
+
     def to_dict(self) -> dict[str, dict[str, float]]:
         """The parameters as nested plain dictionaries, one per section."""
         return {name: {f.name: getattr(sec, f.name) for f in fields(sec)}

@@ -38,6 +38,8 @@ CASES: list[Case] = [
     case("roa", "--plot", "adir", expect="--plot"),
     case("compare", "--params", "la.toml", files={"la.toml": "[motor]\nL_a = 0.002\n"},
          expect=("the default controllers", "choose with --controllers", "L_a")),
+    case("roa", "--params", "jm.toml", files={"jm.toml": "[motor]\nJ_m = 1\n"},
+         expect=("motor.J_m must keep cartpole.M", "got 1.0")),
     case("roa", "--params", "bad.toml", files={"bad.toml": "[cartpole]\nM = -1\n"},
          expect="cartpole.M must be"),
 ]

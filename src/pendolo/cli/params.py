@@ -45,7 +45,9 @@ def run(args: argparse.Namespace) -> int:
         for f in fields_of(params):
             print(f"  {f.section + '.' + f.name:<22} {f.rule}")
         print("  and across keys: sensors.switch_inset < sensors.rail_length / 2; motor.L_a = 0 "
-              f"or motor.L_a / motor.R_a >= {MIN_ELECTRICAL_TIME_CONSTANT:g} s")
+              f"or motor.L_a / motor.R_a >= {MIN_ELECTRICAL_TIME_CONSTANT:g} s; "
+              f"cartpole.M + motor.J_m (tau_m / r)^2 <= {_hi('M')}; cartpole.b + motor.beta "
+              f"(tau_m / r)^2 <= {_hi('b')} (the rotor seen at the cart)")
         return 0
     if args.toml:
         print(to_toml(params, title=f"pendolo parameters ({name})", base=base, source=source),
@@ -63,3 +65,13 @@ def run(args: argparse.Namespace) -> int:
     print(f"  ticks per metre    {s.ticks_per_m:.6g} ticks/m")
     print(f"  ticks per radian   {s.ticks_per_rad:.6g} ticks/rad")
     return 0
+
+
+def _hi(name: str) -> str:
+    """The upper bound of a cart-pendulum parameter, with its unit."""
+    from dataclasses import fields
+
+    from pendolo.params import CartPoleParams
+
+    meta = next(f.metadata for f in fields(CartPoleParams) if f.name == name)
+    return f"{meta['hi']:g} {meta['unit']}"
