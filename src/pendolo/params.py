@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -43,6 +43,7 @@ __all__ = [
     "RigParams",
     "SensorParams",
     "TimingParams",
+    "check_spread",
     "fields_of",
     "load_params",
     "load_params_file",
@@ -50,6 +51,7 @@ __all__ = [
     "params_from_mapping",
     "preset",
     "q_of",
+    "scaled_rig",
     "to_toml",
 ]
 
@@ -305,6 +307,29 @@ class RigParams:
 
 _SECTIONS: dict[str, type] = {"cartpole": CartPoleParams, "motor": MotorParams,
                               "sensors": SensorParams, "timing": TimingParams}
+
+
+def scaled_rig(scale: Callable[[Sequence[float]], RigParams], factors: Sequence[float],
+               what: str) -> RigParams:
+    """``scale(factors)``: a rig with some parameters multiplied by ``factors`` (a random
+    draw around a nominal rig); a rig that leaves the allowed values is a ParameterError
+    naming ``what`` (the option that asked for the spread) and the value drawn."""
+    try:
+        return scale(factors)
+    except ParameterError as exc:
+        raise ParameterError(f"{what}: a rig drawn around the nominal one leaves the allowed "
+                             f"values ({exc}); lower the spread or move the nominal rig away "
+                             "from the limit") from None
+
+
+def check_spread(scale: Callable[[Sequence[float]], RigParams], width: int, fraction: float,
+                 what: str) -> None:
+    """Refuse, before any draw, a spread of ``+-fraction`` whose outermost rigs (every one of
+    the ``width`` factors at ``1 - fraction``, then every one at ``1 + fraction``) leave the
+    allowed values: the ranges, and the rules across keys that grow with the parameters
+    together (:func:`scaled_rig`'s error)."""
+    for sign in (-1.0, 1.0):
+        scaled_rig(scale, [1.0 + sign * fraction] * width, what)
 
 
 def _consistent_rod() -> RigParams:

@@ -269,6 +269,14 @@ def test_bad_options_are_one_line_errors() -> None:
     env = gym.make("pendolo/Balance-v0")
     with pytest.raises(InputError, match="options\\['state'\\] must be 1 rig state"):
         env.reset(options={"state": [1.0, 2.0]})
+    # a rig at the edge of a range: the randomised ones would leave it, refused at once
+    heavy = replace(preset(), cartpole=replace(preset().cartpole, M=50.0))
+    for make in (lambda: gym.make("pendolo/Balance-v0", params=heavy, randomize=0.1),
+                 lambda: gym.make_vec("pendolo/Balance-v0", num_envs=2, params=heavy,
+                                      randomize=0.1, vectorization_mode="vector_entry_point")):
+        with pytest.raises(InputError, match=r"randomize=0\.1: a rig drawn .*cartpole\.M must "
+                                             r"be .* <= 50 kg, got 55"):
+            make()
 
 
 def test_other_rigs_and_sample_periods() -> None:

@@ -72,3 +72,13 @@ def test_the_supply_energy_with_an_inductive_motor_uses_the_recorded_current():
 def test_percentiles_skip_runs_that_never_settled():
     assert percentiles([None, None]) == {"p10": None, "p50": None, "p90": None}
     assert percentiles([2.0])["p90"] == 2.0
+
+
+def test_a_spread_that_leaves_the_ranges_is_refused_before_any_draw():
+    # a nominal cart of 50 kg (the largest M allowed) cannot be drawn 20 % heavier: the
+    # error names the spread, the key, its rule and the outermost value
+    heavy = replace(preset(), cartpole=replace(preset().cartpole, M=50.0))
+    with pytest.raises(InputError, match=r"--spread 20 %: .*cartpole\.M must be .* <= 50 kg, "
+                                         r"got 60\.0"):
+        random_rigs(heavy, 3, 20.0, seed=0)
+    assert len(random_rigs(heavy, 3, 0.0, seed=0)) == 3

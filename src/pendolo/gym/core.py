@@ -11,6 +11,7 @@ are the task's: near upright for balancing, hanging at rest for the swing-up.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -19,7 +20,7 @@ from numpy.typing import NDArray
 
 from pendolo.errors import InputError
 from pendolo.gym.kernel import BALANCE, CONFIG, SWINGUP
-from pendolo.params import RigParams, TimingParams, preset
+from pendolo.params import RigParams, TimingParams, check_spread, preset, scaled_rig
 from pendolo.physics.rig import rig_tap
 from pendolo.sim.batch import rig_rows, sensor_rows
 
@@ -115,8 +116,12 @@ def settings(task: str, *, params: RigParams | None = None, T_s: float | None = 
             raise InputError(f"reward has no weight {key!r}; expected one of "
                              f"{', '.join(REWARDS[task])}")
         weights[key] = _number(f"reward[{key!r}]", value, 0.0, 1e6)
+    spread = _number("randomize", randomize, 0.0, 0.5)
+    if spread > 0.0:                         # every randomised rig stays within the ranges
+        check_spread(lambda f: _scaled(params, f), RANDOMIZED_COUNT, spread,
+                     f"randomize={spread:g}")
     return Settings(task, params, T, _number("time_limit_s", time_limit_s, T, 3600.0, " s"),
-                    _number("randomize", randomize, 0.0, 0.5), _number("noise", noise, 0.0,
+                    spread, _number("noise", noise, 0.0,
                                                                       100.0, " ticks"),
                     delay, observation, _number("tap_Ns", tap_Ns, 0.0, 10.0, " N s"),
                     _number("fall_limit_deg", fall_limit_deg, 0.1, 180.0, " deg"),
@@ -124,17 +129,27 @@ def settings(task: str, *, params: RigParams | None = None, T_s: float | None = 
                     weights)
 
 
+RANDOMIZED_COUNT = sum(len(names) for names in RANDOMIZED.values())
+
+
+def _scaled(params: RigParams, factors: Sequence[float]) -> RigParams:
+    """``params`` with each of :data:`RANDOMIZED`, in order, times its factor."""
+    sections, k = {}, 0
+    for section, names in RANDOMIZED.items():
+        sec = getattr(params, section)
+        sections[section] = replace(sec, **{n: getattr(sec, n) * float(factors[k + j])
+                                            for j, n in enumerate(names)})
+        k += len(names)
+    return replace(params, **sections)
+
+
 def randomized(params: RigParams, fraction: float, rng: np.random.Generator) -> RigParams:
     """``params`` with each of :data:`RANDOMIZED` times its own ``U(1 - f, 1 + f)``."""
     if fraction == 0.0:
         return params
-    sections = {}
-    for section, names in RANDOMIZED.items():
-        sec = getattr(params, section)
-        factors = rng.uniform(1.0 - fraction, 1.0 + fraction, size=len(names))
-        sections[section] = replace(sec, **{n: getattr(sec, n) * float(f)
-                                            for n, f in zip(names, factors, strict=True)})
-    return replace(params, **sections)
+    return scaled_rig(lambda f: _scaled(params, f),
+                      rng.uniform(1.0 - fraction, 1.0 + fraction, size=RANDOMIZED_COUNT).tolist(),
+                      f"randomize={fraction:g}")
 
 
 class Rigs:

@@ -9,13 +9,14 @@ draws such rigs around a nominal one, the same ones for the same seed on every m
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pendolo.errors import InputError
-from pendolo.params import RigParams
+from pendolo.params import RigParams, check_spread, scaled_rig
 from pendolo.physics.motor import armature_of, armature_voltage_of, check_bridge, motor_speed_of
 
 if TYPE_CHECKING:
@@ -49,10 +50,9 @@ def random_rigs(params: RigParams, n: int, spread_pct: float, seed: int) -> list
             or not 0.0 <= spread_pct <= MAX_SPREAD_PCT:
         raise InputError(f"the spread must be between 0 and {MAX_SPREAD_PCT:g} %, "
                          f"got {spread_pct!r}")
-    factors = 1.0 + (spread_pct / 100.0) * np.random.default_rng(seed).uniform(
-        -1.0, 1.0, size=(n, len(SPREAD_FIELDS)))
-    out = []
-    for row in factors:
+    what = f"--spread {spread_pct:g} %"
+
+    def scale(row: Sequence[float]) -> RigParams:
         f = dict(zip(SPREAD_FIELDS, (float(v) for v in row), strict=True))
         cp, mo = params.cartpole, params.motor
         f_m, f_L = f["cartpole", "m"], f["cartpole", "L"]
@@ -60,8 +60,12 @@ def random_rigs(params: RigParams, n: int, spread_pct: float, seed: int) -> list
                            b=cp.b * f["cartpole", "b"], I=cp.I * (f_m * f_L * f_L))
         motor = replace(mo, R_a=mo.R_a * f["motor", "R_a"], V_max=mo.V_max * f["motor", "V_max"],
                         K=mo.K * f["motor", "K"])
-        out.append(replace(params, cartpole=cartpole, motor=motor))
-    return out
+        return replace(params, cartpole=cartpole, motor=motor)
+
+    check_spread(scale, len(SPREAD_FIELDS), spread_pct / 100.0, what)
+    factors = 1.0 + (spread_pct / 100.0) * np.random.default_rng(seed).uniform(
+        -1.0, 1.0, size=(n, len(SPREAD_FIELDS)))
+    return [scaled_rig(scale, row.tolist(), what) for row in factors]
 
 
 def supply_energy(traj: Trajectory, params: RigParams, *, bridge: str = "brake") -> float:
