@@ -269,6 +269,31 @@ def test_bad_options_are_one_line_errors() -> None:
     env = gym.make("pendolo/Balance-v0")
     with pytest.raises(InputError, match="options\\['state'\\] must be 1 rig state"):
         env.reset(options={"state": [1.0, 2.0]})
+    # options that do not exist, or do not apply, are named, not ignored
+    with pytest.raises(InputError, match="unknown option 'spin'; the environments take"):
+        gym.make("pendolo/Balance-v0", spin=1)
+    with pytest.raises(InputError, match="fall_limit_deg applies to the balance task only"):
+        gym.make("pendolo/SwingUp-v0", fall_limit_deg=10.0)
+    with pytest.raises(InputError, match="reset options may hold only 'state', got 'foo'"):
+        env.reset(options={"foo": 1})
+    # starts a rig cannot be in: past its end stops, or absurdly fast (an overflow)
+    with pytest.raises(InputError, match=r"options\['state'\] x must be within \+-0\.195 m "
+                                         r"\(the end stops\), got 5\.0"):
+        env.reset(options={"state": [5.0, 0.0, np.pi, 0.0, 0.0]})
+    with pytest.raises(InputError, match=r"x_dot must be within \+-20 m/s, got 1e\+300"):
+        env.reset(options={"state": [0.0, 1e300, np.pi, 0.0, 0.0]})
+    # an action that is not one finite duty is the learner's bug: said, not replaced by 0
+    env.reset(seed=0)
+    with pytest.raises(InputError, match="action must be finite duties in \\[-1, 1\\], got nan"):
+        env.step(np.array([np.nan], dtype=np.float32))
+    with pytest.raises(InputError, match=r"action must be 1 duty .* shape \(1,\), got shape "
+                                         r"\(3,\)"):
+        env.step(np.zeros(3, dtype=np.float32))
+    envs = gym.make_vec("pendolo/Balance-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    envs.reset(seed=0)
+    with pytest.raises(InputError, match="got inf"):
+        envs.step(np.array([[0.1], [np.inf]], dtype=np.float32))
+    envs.close()
     # a rig at the edge of a range: the randomised ones would leave it, refused at once
     heavy = replace(preset(), cartpole=replace(preset().cartpole, M=50.0))
     for make in (lambda: gym.make("pendolo/Balance-v0", params=heavy, randomize=0.1),

@@ -18,20 +18,24 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from pendolo.errors import InputError
+from pendolo.errors import InputError, shown
 from pendolo.gym.kernel import BALANCE, CONFIG, SWINGUP
 from pendolo.params import RigParams, TimingParams, check_spread, preset, scaled_rig
 from pendolo.physics.rig import rig_tap
 from pendolo.sim.batch import rig_rows, sensor_rows
 
-__all__ = ["OBSERVATION", "RANDOMIZED", "REWARDS", "TASKS", "Rigs", "Settings",
-           "given_states", "observation_bounds", "randomized", "settings", "start_states"]
+__all__ = ["FALL_LIMIT_DEG", "OBSERVATION", "RANDOMIZED", "RESET_OPTIONS", "REWARDS",
+           "STATE_LIMITS", "TASKS", "Rigs", "Settings", "duties", "given_states",
+           "observation_bounds", "randomized", "reset_state", "settings", "settings_of",
+           "start_states"]
 
 Array = NDArray[np.float64]
 
 TASKS = {"balance": BALANCE, "swingup": SWINGUP}
 OBSERVATION = ("x", "phi", "x_dot", "phi_dot", "left", "right")
 """The observation's entries [m, rad, m/s, rad/s, 0/1, 0/1] (docs/learning.md)."""
+FALL_LIMIT_DEG = 30.0
+"""The balance task's default fall: the episode ends past this tilt [deg]."""
 RANDOMIZED = {"cartpole": ("M", "m", "L", "I", "b", "eta", "F_c"),
               "motor": ("K", "R_a", "L_a", "J_m", "beta", "V_max")}
 """The parameters domain randomisation moves, each by its own factor."""
@@ -67,7 +71,7 @@ class Settings:
     delay: bool = False
     observation: str = "board"
     tap_Ns: float = 0.0
-    fall_limit_deg: float = 30.0
+    fall_limit_deg: float = FALL_LIMIT_DEG
     h_max: float | None = None
     reward: dict[str, float] = field(default_factory=dict)
 
@@ -91,10 +95,22 @@ class Settings:
         return np.array([values[name] for name in CONFIG], dtype=float)
 
 
+def settings_of(task: str, options: dict[str, Any]) -> Settings:
+    """:func:`settings` from an environment's keyword options, an unknown one named."""
+    import inspect
+
+    known = [name for name in inspect.signature(settings).parameters if name != "task"]
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        raise InputError(f"unknown option {', '.join(map(repr, unknown))}; the environments "
+                         f"take {', '.join(known)} (docs/learning.md)")
+    return settings(task, **options)
+
+
 def settings(task: str, *, params: RigParams | None = None, T_s: float | None = None,
              time_limit_s: float = 10.0, randomize: float = 0.0, noise: float = 0.0,
              delay: bool = False, observation: str = "board", tap_Ns: float = 0.0,
-             fall_limit_deg: float = 30.0, h_max: float | None = None,
+             fall_limit_deg: float = FALL_LIMIT_DEG, h_max: float | None = None,
              reward: dict[str, float] | None = None) -> Settings:
     """Check an environment's options; InputError naming the option, rule and value."""
     from pendolo.params import T_S_MAX, T_S_MIN
@@ -110,6 +126,9 @@ def settings(task: str, *, params: RigParams | None = None, T_s: float | None = 
         raise InputError(f"delay must be True or False, got {delay!r}")
     if observation not in ("board", "state"):
         raise InputError(f"observation must be 'board' or 'state', got {observation!r}")
+    if task == "swingup" and fall_limit_deg != FALL_LIMIT_DEG:
+        raise InputError(f"fall_limit_deg applies to the balance task only (a swing-up's rod "
+                         f"turns freely), got {fall_limit_deg!r}")
     weights = dict(reward or {})
     for key, value in weights.items():
         if key not in REWARDS[task]:
@@ -220,16 +239,64 @@ def start_states(s: Settings, rigs: Rigs, which: NDArray[np.intp],
     return out
 
 
-def given_states(value: Any, n: int) -> Array:
-    """A reset's ``options["state"]``: ``n`` finite rig states, shape ``(n, 5)``."""
+STATE_LIMITS = (("x_dot", 1, 20.0, "m/s"), ("theta", 2, 200.0 * math.pi, "rad"),
+                ("theta_dot", 3, 200.0, "rad/s"), ("i_a", 4, 1000.0, "A"))
+"""The largest ``|value|`` a reset's ``options["state"]`` may give each entry besides
+``x`` (which must lie between the end stops): far beyond what the rig reaches (its cart
+runs at about 1.3 m/s with the bridge full on, thesis ch. 9), so a start is a rig's
+state and never an overflow in the encoders' counts."""
+
+RESET_OPTIONS = ("state",)
+"""What ``reset(options=...)`` may hold."""
+
+
+def reset_state(options: dict[str, Any] | None, n: int, s: Settings) -> Array | None:
+    """A reset's ``options``: its ``state`` as :func:`given_states` checks it, or None for
+    the task's random start; InputError for anything else in them."""
+    if options is None:
+        return None
+    unknown = sorted(set(options) - set(RESET_OPTIONS))
+    if unknown:
+        raise InputError(f"reset options may hold only {', '.join(map(repr, RESET_OPTIONS))}, "
+                         f"got {', '.join(map(repr, unknown))}")
+    given = options.get("state")
+    return None if given is None else given_states(given, n, s)
+
+
+def given_states(value: Any, n: int, s: Settings) -> Array:
+    """A reset's ``options["state"]``: ``n`` rig states, shape ``(n, 5)``, each with the
+    cart between its end stops and the rest within :data:`STATE_LIMITS`."""
     try:
         states = np.array(value, dtype=float).reshape(n, 5)
     except (TypeError, ValueError):
         raise InputError(f"options['state'] must be {n} rig state(s) of 5 numbers (x, x_dot, "
-                         f"theta, theta_dot, i_a), got {value!r}") from None
+                         f"theta, theta_dot, i_a), got {shown(value)}") from None
     if not np.all(np.isfinite(states)):
         raise InputError("options['state'] must be finite numbers, got a NaN or infinity")
+    x_stop = s.params.sensors.x_stop
+    limits = (("x", 0, x_stop, "m"), *STATE_LIMITS)
+    for name, j, limit, unit in limits:
+        worst = float(np.max(np.abs(states[:, j])))
+        if worst > limit:
+            where = " (the end stops)" if name == "x" else ""
+            raise InputError(f"options['state'] {name} must be within +-{limit:g} {unit}"
+                             f"{where}, got {worst!r}")
     return states
+
+
+def duties(action: Any, n: int) -> NDArray[np.float64]:
+    """The actions of ``n`` rigs as duties: ``n`` finite numbers (the action space's shape,
+    or flat), clipped to [-1, 1] by the kernel; InputError otherwise."""
+    duty = np.asarray(action, dtype=float)
+    if duty.size != n:
+        shape = "(1,)" if n == 1 else f"({n}, 1) or ({n},)"
+        raise InputError(f"action must be {n} duty in [-1, 1] per rig, shape {shape}, got "
+                         f"shape {duty.shape}")
+    duty = duty.reshape(n)
+    if not np.all(np.isfinite(duty)):
+        raise InputError(f"action must be finite duties in [-1, 1], got "
+                         f"{float(duty[~np.isfinite(duty)][0])!r}")
+    return duty
 
 
 def observation_bounds(s: Settings) -> tuple[Array, Array]:

@@ -18,10 +18,11 @@ from numpy.typing import NDArray
 from pendolo.gym.core import (
     Rigs,
     Settings,
-    given_states,
+    duties,
     observation_bounds,
     randomized,
-    settings,
+    reset_state,
+    settings_of,
     start_states,
 )
 from pendolo.gym.kernel import N_WORK, W_TH, W_X, step_serial
@@ -43,7 +44,7 @@ class RigEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
             raise InputError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
-        self.settings: Settings = settings(self.task, **options)
+        self.settings: Settings = settings_of(self.task, options)
         s = self.settings
         self.T_s = s.T_s
         self.metadata = dict(self.metadata, render_fps=round(1.0 / s.T_s))
@@ -75,9 +76,9 @@ class RigEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if s.randomize > 0.0:
             rigs._fill([randomized(s.params, s.randomize, rng)])
             rigs.assign(np.zeros(1, dtype=np.intp), rng)
-        given = (options or {}).get("state")
+        given = reset_state(options, 1, s)
         start = (start_states(s, rigs, np.zeros(1, dtype=np.intp), rng) if given is None
-                 else given_states(given, 1))
+                 else given)
         self._started = True
         obs = self._call(self._yes, start)
         return obs, {"state": self._W[0, :5].copy()}
@@ -85,7 +86,7 @@ class RigEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         if not self._started:
             raise RuntimeError(f"{type(self).__name__}.step() before reset()")
-        self._action[0] = np.asarray(action, dtype=float).reshape(-1)[0]
+        self._action[0] = duties(action, 1)[0]
         if self.settings.noise > 0.0:
             self._normals[0] = self.np_random.standard_normal(2)
         obs = self._call(self._no, self._W[:, :5])

@@ -25,9 +25,10 @@ from pendolo.errors import InputError
 from pendolo.gym.core import (
     Rigs,
     Settings,
-    given_states,
+    duties,
     observation_bounds,
-    settings,
+    reset_state,
+    settings_of,
     start_states,
 )
 from pendolo.gym.kernel import N_WORK, W_TH, W_X, step
@@ -56,7 +57,7 @@ class RigVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
             raise InputError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.num_envs = num_envs
         self.render_mode = render_mode
-        self.settings: Settings = settings(self.task, **options)
+        self.settings: Settings = settings_of(self.task, options)
         s = self.settings
         self.T_s = s.T_s
         self.metadata = dict(self.metadata, render_fps=round(1.0 / s.T_s))
@@ -90,11 +91,9 @@ class RigVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
         if self.settings.randomize > 0.0:
             rigs.draw_pool(rng)
             rigs.assign(everyone, rng)
-        given = (options or {}).get("state")
-        if given is None:
-            self._start[:] = start_states(self.settings, rigs, everyone, rng)
-        else:
-            self._start[:] = given_states(given, self.num_envs)
+        given = reset_state(options, self.num_envs, self.settings)
+        self._start[:] = (start_states(self.settings, rigs, everyone, rng) if given is None
+                          else given)
         self._started = True
         obs, *_ = self._call(np.zeros(self.num_envs), np.ones(self.num_envs, dtype=np.bool_))
         self._done[:] = False
@@ -103,7 +102,7 @@ class RigVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
     def step(self, actions: Any) -> tuple[NDArray[np.float32], Any, Any, Any, dict[str, Any]]:
         if not self._started:
             raise RuntimeError(f"{type(self).__name__}.step() before reset()")
-        duty = np.asarray(actions, dtype=float).reshape(self.num_envs)
+        duty = duties(actions, self.num_envs)
         restart = self._done
         which = np.flatnonzero(restart)
         if which.size:
