@@ -25,7 +25,7 @@ from pendolo.physics.rig import rig_tap
 from pendolo.sim.batch import rig_rows, sensor_rows
 
 __all__ = ["FALL_LIMIT_DEG", "OBSERVATION", "RANDOMIZED", "RESET_OPTIONS", "REWARDS",
-           "STATE_LIMITS", "TASKS", "Rigs", "Settings", "duties", "given_states",
+           "STATE_LIMITS", "TASKS", "Rigs", "Settings", "duties", "duty_of", "given_states",
            "observation_bounds", "randomized", "reset_state", "settings", "settings_of",
            "start_states"]
 
@@ -282,6 +282,16 @@ def given_states(value: Any, n: int, s: Settings) -> Array:
             raise InputError(f"options['state'] {name} must be within +-{limit:g} {unit}"
                              f"{where}, got {worst!r}")
     return states
+
+
+def duty_of(action: Any) -> float:
+    """One rig's action as its duty (the single environment's step): :func:`duties` for
+    one rig, with the usual case, an array of one finite number, taken at once."""
+    if isinstance(action, np.ndarray) and action.shape == (1,):
+        u = float(action[0])
+        if math.isfinite(u):
+            return u
+    return float(duties(action, 1)[0])
 
 
 def duties(action: Any, n: int) -> NDArray[np.float64]:

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from pendolo.gym.core import (
     Rigs,
     Settings,
-    duties,
+    duty_of,
     observation_bounds,
     randomized,
     reset_state,
@@ -86,7 +86,7 @@ class RigEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         if not self._started:
             raise RuntimeError(f"{type(self).__name__}.step() before reset()")
-        self._action[0] = duties(action, 1)[0]
+        self._action[0] = duty_of(action)
         if self.settings.noise > 0.0:
             self._normals[0] = self.np_random.standard_normal(2)
         obs = self._call(self._no, self._W[:, :5])
