@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["InputError", "ParameterError", "SimulationError", "shown"]
+__all__ = ["InputError", "ParameterError", "SimulationError", "first_non_finite", "shown"]
 
 
 class InputError(ValueError):
@@ -31,3 +31,17 @@ def shown(value: object, limit: int = 60) -> str:
     """
     text = repr(value)
     return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
+
+
+def first_non_finite(values: object) -> float | None:
+    """The first NaN or infinity among ``values`` (numbers of any shape), as a plain float
+    for a message; None when all are finite.
+
+    >>> first_non_finite([[1.0, float("inf")], [float("nan"), 2.0]])
+    inf
+    """
+    import numpy as np
+
+    flat = np.asarray(values, dtype=float).ravel()
+    bad = flat[~np.isfinite(flat)]
+    return float(bad[0]) if bad.size else None

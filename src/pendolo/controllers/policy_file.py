@@ -33,7 +33,7 @@ import numpy as np
 from pendolo.controllers.lqg_file import check_rig
 from pendolo.controllers.policy import N_INPUTS, PolicyLaw
 from pendolo.controllers.supervisor import Supervisor
-from pendolo.errors import InputError
+from pendolo.errors import InputError, first_non_finite
 
 if TYPE_CHECKING:
     from pendolo.params import RigParams
@@ -98,9 +98,9 @@ def _floats(where: str, key: str, value: np.ndarray, shape: tuple[int | None, ..
         raise InputError(f"{where}: key {key!r} must be {what} of finite numbers, got "
                          f"{value.dtype} of shape {value.shape}")
     data = value.astype(float)
-    if not np.all(np.isfinite(data)):
-        raise InputError(f"{where}: key {key!r} must be finite, got "
-                         f"{float(data.ravel()[~np.isfinite(data.ravel())][0])!r}")
+    bad = first_non_finite(data)
+    if bad is not None:
+        raise InputError(f"{where}: key {key!r} must be finite, got {bad!r}")
     return data.tolist()
 
 

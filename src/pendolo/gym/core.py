@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from pendolo.errors import InputError, shown
+from pendolo.errors import InputError, first_non_finite, shown
 from pendolo.gym.kernel import BALANCE, CONFIG, SWINGUP
 from pendolo.params import RigParams, TimingParams, check_spread, preset, scaled_rig
 from pendolo.physics.rig import rig_tap
@@ -303,9 +303,9 @@ def duties(action: Any, n: int) -> NDArray[np.float64]:
         raise InputError(f"action must be {n} duty in [-1, 1] per rig, shape {shape}, got "
                          f"shape {duty.shape}")
     duty = duty.reshape(n)
-    if not np.all(np.isfinite(duty)):
-        raise InputError(f"action must be finite duties in [-1, 1], got "
-                         f"{float(duty[~np.isfinite(duty)][0])!r}")
+    bad = first_non_finite(duty)
+    if bad is not None:
+        raise InputError(f"action must be finite duties in [-1, 1], got {bad!r}")
     return duty
 
 
