@@ -214,3 +214,14 @@ def test_a_swingup_starts_hanging_and_balances_within_15_s(tmp_path: Path) -> No
         assert rig.stop() == 0
     print(f"swing-up: BALANCE {t_balance - t_idle:.2f} s of the board's clock after the "
           f"idle log (START between), {doc['telemetry_frames']} frames")
+
+
+def test_the_link_never_replaces_what_is_not_an_earlier_runs_link(tmp_path: Path) -> None:
+    # a user's own symbolic link stays; a place no link can be made is one line, exit 2
+    (tmp_path / "notes.txt").write_text("mine\n")
+    (tmp_path / "mine").symlink_to(tmp_path / "notes.txt")
+    refused(pendolo("rig", "virtual", "--duration", "0.5", "--link", "mine", cwd=tmp_path),
+            "--link 'mine' is a symbolic link to")
+    assert (tmp_path / "mine").read_text() == "mine\n"
+    refused(pendolo("rig", "virtual", "--duration", "0.5", "--link", "/proc/pendolo-link",
+                    cwd=tmp_path), "--link: cannot make '/proc/pendolo-link' a link")

@@ -167,12 +167,19 @@ class PtyLink:
                 os.close(fd)
 
 
+PTY_PREFIXES = ("/dev/pts/", "/dev/ttys")
+"""Where pseudo-terminals live (Linux, macOS): a link to one is a virtual rig's."""
+
+
 def _check_link_path(path: Path) -> None:
     if path.is_dir():
         raise InputError(f"--link {str(path)!r} is a directory; name the link to create")
     if path.exists() and not path.is_symlink():
         raise InputError(f"--link {str(path)!r} exists and is not a symbolic link; name a "
                          "new path")
+    if path.is_symlink() and not os.readlink(path).startswith(PTY_PREFIXES):
+        raise InputError(f"--link {str(path)!r} is a symbolic link to {os.readlink(path)!r}, "
+                         "not to the pseudo-terminal of an earlier run; name a new path")
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
         raise InputError(f"--link: directory {str(parent)!r} does not exist")
@@ -223,9 +230,13 @@ def run_virtual(firmware_args: dict[str, Any], params: Any, path: str | Path | N
         for sig in (signal.SIGINT, signal.SIGTERM):
             previous[sig] = signal.signal(sig, stop)
         if link_path is not None:
-            if link_path.is_symlink():
-                link_path.unlink()              # a stale link of an earlier run
-            link_path.symlink_to(link.device)
+            try:
+                if link_path.is_symlink():
+                    link_path.unlink()          # a stale link of an earlier run
+                link_path.symlink_to(link.device)
+            except OSError as exc:
+                raise InputError(f"--link: cannot make {str(link_path)!r} a link to "
+                                 f"{link.device} ({exc.strerror})") from None
             made = True
         if announce is not None:
             announce(link.device)
