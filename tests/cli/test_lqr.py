@@ -108,7 +108,12 @@ def test_writes_the_design_the_board_runs(tmp_path: Path) -> None:
     (["--estimator", "--sigma-u", "0"], "--sigma-u must be a finite number > 0, got 0.0"),
     (["--sigma-u", "0.1"], "--sigma-u sets the Kalman filter"),
     (["--estimator", "--sigma-zero", "-1"], "--sigma-zero must be a finite number >= 0"),
-    (["-o", "/nonexistent/dir/d.toml"], "output directory '/nonexistent/dir' does not exist"),
+    (["-o", "/nonexistent/dir/d.toml"], "-o: output directory '/nonexistent/dir' does not exist"),
+    (["-o", "d.txt"], "-o must name a .toml file, got 'd.txt'"),
+    (["-o", "/tmp"], "-o must name a .toml file, got '/tmp'"),
+    # weights 24 decades apart: the Riccati solve fails quietly into an unstable "LQR"
+    (["--q", "1e12,1,1,1", "--r", "1e-12", "-o", "never.toml"],
+     "the LQR for these weights is not stabilising"),
 ])
 def test_bad_input_is_one_line_and_exit_2(argv: list[str], words: str) -> None:
     status, out, err = run(*argv)

@@ -268,7 +268,15 @@ def lqr_gain(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike, *,
     except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as exc:
         raise InputError(f"the LQR has no solution for these weights ({exc})") from None
     K = np.asarray(K, dtype=float)
-    return K, np.linalg.eigvals(A - B @ K).astype(complex)
+    poles = np.linalg.eigvals(A - B @ K).astype(complex)
+    # an LQR of a stabilisable plant is stabilising: a pole that is not means the Riccati
+    # solve lost its accuracy (weights many decades apart), not a design to run
+    worst = poles[np.argmax(np.abs(poles) if discrete else poles.real)]
+    if not np.all(np.isfinite(K)) or (abs(worst) >= 1.0 if discrete else worst.real >= 0.0):
+        raise InputError(f"the LQR for these weights is not stabilising (a closed-loop pole "
+                         f"at {complex(worst):.4g}): the weights span too many decades for "
+                         "the Riccati solve; bring Q and R closer")
+    return K, poles
 
 
 def measurement(params: RigParams) -> tuple[Array, Array]:

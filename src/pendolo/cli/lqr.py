@@ -6,7 +6,7 @@ import argparse
 import math
 from typing import Any
 
-from pendolo.cli._common import add_json, load, print_json, write_atomic
+from pendolo.cli._common import add_json, load, outputs, print_json
 from pendolo.errors import InputError
 
 NAME = "lqr"
@@ -92,6 +92,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--q must be finite numbers >= 0, got {args.q!r}")
     limits = _numbers("--bryson", args.bryson, 5) if args.bryson else None
     params = load(args)
+    plan = outputs(args)
+    output = plan.file("-o", args.output, suffixes=(".toml",))
     from pendolo.controllers.lqg_file import BUILTIN_SIGMA_U, BUILTIN_SIGMA_ZERO
     from pendolo.design.kalman import design_kalman, design_lqg
     from pendolo.design.lqr import design_lqr
@@ -106,12 +108,13 @@ def run(args: argparse.Namespace) -> int:
             params, T_s=T, sigma_u=BUILTIN_SIGMA_U if args.sigma_u is None else args.sigma_u,
             sigma_zero=BUILTIN_SIGMA_ZERO if args.sigma_zero is None else args.sigma_zero)
         lqg = design_lqg(params, design, kalman)
-    if args.output and lqg is not None:
+    if output is not None and lqg is not None:
         how = "discrete" if design.discrete else "continuous"
         title = (f"pendolo lqr: {how} LQR on the {design.input} input, steady-state Kalman "
                  f"filter (sigma_u {lqg.kalman.sigma_u:g}, sigma_zero "
                  f"{lqg.kalman.sigma_zero:g}) at T_s = {T:g} s")
-        write_atomic(args.output, lqg.matrices.to_toml(title=title))
+        plan.add(output, lqg.matrices.to_toml(title=title))
+        plan.commit()
     doc = design.as_dict()
     doc["T_s"] = T if (design.discrete or lqg is not None) else None
     if lqg is not None:
@@ -134,13 +137,20 @@ def _poles(poles: list[list[float]]) -> str:
 
 
 def _margin_line(m: dict[str, Any]) -> str:
-    low, high = m["gain_margin_low_db"], m["gain_margin_high_db"]
-    return (f"gain x{_fmt(m['gain_margin_low'])}..x{_fmt(m['gain_margin_high'])} "
-            f"({_fmt(low, ' dB', '.1f')} / {_fmt(high, ' dB', '.1f')}), phase "
-            f"{_fmt(m['phase_margin_deg'], ' deg', '.1f')} at "
-            f"{_fmt(m['crossover_rad_s'], ' rad/s', '.3g')}, delay "
-            f"{_fmt(m['delay_margin_s'] and m['delay_margin_s'] * 1e3, ' ms', '.3g')}"
-            f"{'' if m['stable'] else '  (UNSTABLE)'}")
+    """The margins in words: a gain that may go to 0 or grow without bound is said so,
+    a loop gain that never crosses 1 has no phase or delay margin."""
+    low, high = m["gain_margin_low"], m["gain_margin_high"]
+    gain = (f"gain x{'0' if low is None else _fmt(low)}..x"
+            f"{'unbounded' if high is None else _fmt(high)} "
+            f"({'-inf dB' if low is None else _fmt(m['gain_margin_low_db'], ' dB', '.1f')} / "
+            f"{'+inf dB' if high is None else _fmt(m['gain_margin_high_db'], ' dB', '.1f')})")
+    if m["phase_margin_deg"] is None:
+        phase = "no gain crossover (no phase or delay margin)"
+    else:
+        phase = (f"phase {_fmt(m['phase_margin_deg'], ' deg', '.1f')} at "
+                 f"{_fmt(m['crossover_rad_s'], ' rad/s', '.3g')}, delay "
+                 f"{_fmt(m['delay_margin_s'] and m['delay_margin_s'] * 1e3, ' ms', '.3g')}")
+    return f"{gain}, {phase}{'' if m['stable'] else '  (UNSTABLE)'}"
 
 
 def _print(doc: dict[str, Any]) -> None:
