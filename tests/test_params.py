@@ -212,3 +212,13 @@ def test_the_rotor_seen_at_the_cart_stays_within_the_carts_ranges():
         params_from_mapping({"motor": {"beta": 0.1}})
     ok = params_from_mapping({"motor": {"J_m": 1e-3, "beta": 1e-4}})
     assert ok.cartpole.M + ok.motor.J_m * 200**2 == pytest.approx(40.564)
+
+
+def test_a_written_file_keeps_its_preset(tmp_path):
+    # a key deleted from a consistent-rod file comes back from consistent-rod, not thesis
+    text = to_toml(preset("consistent-rod"), base="consistent-rod")
+    assert 'preset = "consistent-rod"' in text and "preset =" not in to_toml(preset())
+    path = tmp_path / "cr.toml"
+    path.write_text("\n".join(line for line in text.splitlines() if not line.startswith("I ")),
+                    encoding="utf-8")
+    assert load_params(path) == preset("consistent-rod")

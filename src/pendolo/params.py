@@ -517,11 +517,14 @@ def to_toml(params: RigParams, *, title: str = "pendolo parameters", base: str =
     """A complete TOML file for ``params``, with the unit and meaning of each value.
 
     ``base`` and ``source`` describe where values that are not the thesis' come from
-    (:func:`fields_of`). The comments start in one column, after the longest
-    ``key = value``.
+    (:func:`fields_of`); a ``base`` other than ``thesis`` is written as the file's
+    ``preset``, so that keys deleted from the file come from it when it is loaded. The
+    comments start in one column, after the longest ``key = value``.
     """
     lines = [f"# {title}", "# Every key is optional when loaded with --params: "
              "missing ones come from the preset.", ""]
+    if base != "thesis":                         # the default preset needs no line
+        lines += [f'preset = "{base}"', ""]
     fields = fields_of(params, base=base, source=source)
     # Python's repr of an int or finite float is valid TOML
     assignments = [f"{info.name} = {info.value!r}" for info in fields]
