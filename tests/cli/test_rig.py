@@ -225,3 +225,15 @@ def test_the_link_never_replaces_what_is_not_an_earlier_runs_link(tmp_path: Path
     assert (tmp_path / "mine").read_text() == "mine\n"
     refused(pendolo("rig", "virtual", "--duration", "0.5", "--link", "/proc/pendolo-link",
                     cwd=tmp_path), "--link: cannot make '/proc/pendolo-link' a link")
+
+
+def test_a_board_that_goes_away_mid_log_keeps_what_arrived(tmp_path: Path) -> None:
+    # the virtual rig stops after 2 s (a cable pulled): the log says so in one line and
+    # keeps the frames that came before, as a CSV of its own
+    with virtual_rig(tmp_path, "--duration", "2") as rig:
+        result = pendolo("rig", "log", "--port", str(rig.link), "--duration", "20", "-o",
+                         "part.csv", "--timeout", "1", cwd=tmp_path)
+    refused(result, "the board went away after")
+    assert "wrote part.csv with what arrived" in result.stderr
+    kept = rows(tmp_path / "part.csv")
+    assert len(kept) > 50                     # 200 frames/s for the last second or more

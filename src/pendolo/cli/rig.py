@@ -304,6 +304,8 @@ def _log(args: argparse.Namespace) -> int:
             if csv is not None:
                 plan.add(csv, samples_csv(samples, info, port=args.port))
     written = plan.commit()
+    if not args.dump and stats.gone is not None:
+        raise _gone(args.port, stats, written)
     if args.json:
         print_json({**doc, "wrote": [str(p) for p in written]})
         return 0
@@ -321,6 +323,14 @@ def _log(args: argparse.Namespace) -> int:
     for path in written:
         print(f"wrote {path}")
     return 0
+
+
+def _gone(port: str, stats: Any, written: list[Any]) -> InputError:
+    """The error of a port that went away mid-collection, with what was kept of it."""
+    kept = (f"wrote {', '.join(map(str, written))} with what arrived" if written
+            else "nothing was kept")
+    return InputError(f"--port {port!r}: the board went away after {stats.telemetry} "
+                      f"telemetry frames ({stats.gone}); {kept}")
 
 
 def _log_doc(port: str, info: Any, samples: list[Any], stats: Any) -> dict[str, Any]:
@@ -362,6 +372,8 @@ def _monitor(args: argparse.Namespace) -> int:
         show = _LivePlot() if args.plot else _LiveText()
         _, _, stats = collect(link, args.duration, on_sample=show, keep=False)
         show.close()
+    if stats.gone is not None:
+        raise _gone(args.port, stats, [])
     print(f"{stats.telemetry} telemetry frames, {stats.lost_frames} lost, "
           f"{stats.crc_errors} CRC errors")
     return 0

@@ -97,6 +97,9 @@ class LogStats:
     wall_s: float = 0.0
     first_t: float | None = None
     last_t: float | None = None
+    gone: str | None = None
+    """Why the port stopped answering mid-collection (a cable pulled, the board reset):
+    the samples are what arrived before; None when it did not."""
 
     @property
     def rate_hz(self) -> float:
@@ -112,7 +115,7 @@ class LogStats:
                 "framing_errors": self.framing_errors, "version_errors": self.version_errors,
                 "malformed": self.malformed, "rate_hz": self.rate_hz,
                 "wall_rate_hz": self.telemetry / self.wall_s if self.wall_s else 0.0,
-                "wall_s": self.wall_s}
+                "wall_s": self.wall_s, "gone": self.gone}
 
 
 class BoardLink:
@@ -292,7 +295,8 @@ def collect(link: BoardLink, duration: float | None, *,
     """Telemetry for ``duration`` seconds of wall time (``None``: until Ctrl-C).
 
     Returns the board's INFO, the samples (if ``keep``) and what the link lost. Silence for
-    longer than the link's timeout is an InputError.
+    longer than the link's timeout is an InputError; a port that fails on the way ends
+    the collection with what arrived, :attr:`LogStats.gone` saying why.
     """
     info = link.info()
     decoder = link.decoder
@@ -341,6 +345,8 @@ def collect(link: BoardLink, duration: float | None, *,
     except KeyboardInterrupt:
         if duration is not None:
             raise
+    except OSError as exc:              # the port itself failed: keep what arrived
+        stats.gone = f"{type(exc).__name__}: {exc}"
     stats.wall_s = time.monotonic() - start
     stats.lost_frames = link.lost
     stats.crc_errors = decoder.crc_errors - base[0]
