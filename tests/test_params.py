@@ -101,7 +101,7 @@ def test_file_may_pick_its_preset(tmp_path):
         ("[cartpole]\nL = nan\n", r"cartpole\.L must be a finite number, got nan"),
         ("[cartpole]\nM = true\n", r"cartpole\.M must be a number, got True"),
         ("[sensors]\nticks_per_rev = 2000.5\n", r"sensors\.ticks_per_rev must be an integer"),
-        ("[sensors]\nrail_ticks = 0\n", r"sensors\.rail_ticks must be > 0 ticks"),
+        ("[sensors]\nrail_ticks = 0\n", r"sensors\.rail_ticks must be an integer > 0 ticks"),
         ("[timing]\nT_s = 0\n", r"timing\.T_s must be >= 0.0001 s"),
         ("[timing]\nT_s = 2\n", r"timing\.T_s must be >= 0.0001 s and <= 0.1 s, got 2"),
         ("[motor]\nR_a = 0\n", r"motor\.R_a must be > 0 Ohm"),
@@ -153,7 +153,7 @@ def test_mapping_over_explicit_base():
         (b"\xff\xfe\x00\x01", r"not UTF-8 text \(byte 0xff at offset 0\)"),
         (b"[cartpole]\nM = 1" + b"0" * 400 + b"\n", r"cartpole\.M must be a number below 1e308"),
         (b"[sensors]\nrail_ticks = 1" + b"0" * 400 + b"\n",
-         r"sensors\.rail_ticks must be > 0 ticks and <= 1e\+09 ticks, got 1000"),
+         r"sensors\.rail_ticks must be an integer > 0 ticks and <= 1e\+09 ticks, got 1000"),
         (b"[motor]\nL_a = 1e-9\n", r"motor\.L_a must be 0 or give L_a/R_a >= 1e-05 s"),
         (b"[cartpole]\nL = 20\n", r"cartpole\.L must be >= 0.01 m and <= 5 m, got 20"),
     ],
@@ -222,3 +222,11 @@ def test_a_written_file_keeps_its_preset(tmp_path):
     path.write_text("\n".join(line for line in text.splitlines() if not line.startswith("I ")),
                     encoding="utf-8")
     assert load_params(path) == preset("consistent-rod")
+
+
+def test_a_key_above_the_sections_is_named_with_its_section(tmp_path):
+    path = tmp_path / "top.toml"
+    path.write_text("M = 1\n", encoding="utf-8")
+    with pytest.raises(ParameterError, match=r"key 'M' must be inside a section, .* \(it "
+                                             r"belongs in \[cartpole\]\)"):
+        load_params(path)

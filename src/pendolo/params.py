@@ -94,7 +94,8 @@ def _rule(meta: Mapping[str, Any]) -> str:
     lo, hi = meta["lo"], meta["hi"]
     unit = f" {meta['unit']}" if meta["unit"] and meta["unit"] != "1" else ""
     left = f"> {lo:g}" if meta["lo_open"] else f">= {lo:g}"
-    return f"{left}{unit} and <= {hi:g}{unit}"
+    whole = "an integer " if meta["kind"] is int else ""
+    return f"{whole}{left}{unit} and <= {hi:g}{unit}"
 
 
 def _validate(section: str, obj: object) -> None:
@@ -382,6 +383,13 @@ def params_from_mapping(data: Mapping[str, Any], *, base: RigParams | None = Non
     updates: dict[str, Any] = {}
     for section, values in data.items():
         if section not in _SECTIONS:
+            if not isinstance(values, Mapping):      # a key above every section
+                where = [name for name, kind in _SECTIONS.items()
+                         if section in {f.name for f in fields(kind)}]
+                hint = f" (it belongs in [{where[0]}])" if where else ""
+                raise ParameterError(f"key {section!r} must be inside a section, [" +
+                                     "], [".join(_SECTIONS) + f"]{hint}; only preset stands "
+                                     "above them")
             raise ParameterError(
                 f"unknown section [{section}]; expected one of {', '.join(_SECTIONS)} or preset")
         if not isinstance(values, Mapping):

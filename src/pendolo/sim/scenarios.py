@@ -81,7 +81,7 @@ def _number(spec: str, field: str, text: str, *, low: float, high: float) -> flo
         raise InputError(f"scenario {spec!r}: {field} must be a number, got {text!r}") from None
     if not math.isfinite(value) or not low <= value <= high:
         raise InputError(f"scenario {spec!r}: {field} must be between {low:g} and {high:g}, "
-                         f"got {value:g}")
+                         f"got {value!r}")
     return value
 
 
