@@ -196,6 +196,12 @@ class Table:
         keep = (t >= (-math.inf if start is None else start)) & (
             t <= (math.inf if stop is None else stop))
         idx = np.flatnonzero(keep)
+        if idx.size == 0 and t.size:
+            bounds = " and ".join(f"{name} = {value!r} s" for name, value in
+                                  (("start", start), ("stop", stop)) if value is not None)
+            raise InputError(f"{self.source}: no sample has start <= t <= stop ({bounds}; "
+                             f"the log's t runs from {float(t.min())!r} to "
+                             f"{float(t.max())!r} s)")
         return Table(self.source, self.names, tuple(self.rows[i] for i in idx),
                      tuple(self.lines[i] for i in idx))
 
@@ -222,6 +228,9 @@ def parse_table(text: str, source: str = "<csv>") -> Table:
     >>> tab.names, tab.rows, tab.lines
     (('t', 'omega'), (('1', '259.2'),), (3,))
     """
+    if "\x00" in text:                       # valid UTF-8 can still be a binary file
+        raise InputError(f"{source}: holds NUL characters (at character {text.index(chr(0))})"
+                         ": a binary file, not a CSV log")
     numbered = [(i + 1, line) for i, line in enumerate(text.splitlines())
                 if line.strip() and not line.lstrip().startswith("#")]
     if not numbered:
