@@ -84,8 +84,8 @@ def _integer(name, value, lo, hi):
 
 def _same(name, mine, boards):
     if not abs(mine - boards) <= 1e-6 * abs(boards):
-        raise ValueError("the design's %s = %r but the board's is %r: redesign for this rig"
-                         % (name, mine, boards))
+        raise ValueError("the design's %s = %.7g but the board's is %.7g: redesign for this "
+                         "rig" % (name, mine, boards))           # f32 on the wire: 7 digits
 
 
 def _same_rig(values, rig):

@@ -250,6 +250,12 @@ def rig_demo_log(params: RigParams, *, amplitude: float = 0.1, sample: float = 0
     """
     if not 0.0 < amplitude <= 1.0:
         raise ValueError(f"amplitude must be > 0 and <= 1, got {amplitude!r}")
+    largest = max((abs(seg.duty) * amplitude for seg in segments if seg.bridge == "brake"),
+                  default=0.0)
+    if 0.0 < params.motor.dead_band and largest <= params.motor.dead_band:
+        raise ValueError(f"the experiment's largest duty, {largest:g}, is inside the motor's "
+                         f"dead band (motor.dead_band = {params.motor.dead_band:g}): the cart "
+                         "would never move and the log would identify nothing")
     lengths = [max(1, round(seg.duration / sample)) for seg in segments]
     # the whole run up front (each segment is checked again, over its own length), and
     # the fixed-step RK4 that fits the log (simulate_log) over one sample
