@@ -124,7 +124,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "--dump)")
     p.add_argument("--dump", action="store_true",
                    help="the board's own log of its last samples instead of live telemetry")
-    p.add_argument("-o", "--output", metavar="F.csv", help="CSV file to write")
+    p.add_argument("-o", "--output", metavar="F.csv",
+                   help="CSV file to write; without it only the link's counts are printed "
+                        "(a check of the link), the samples are not kept")
     add_json(p)
 
     p = sub.add_parser("monitor", help="live telemetry as text, or a live plot",
