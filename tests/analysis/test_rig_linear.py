@@ -15,7 +15,7 @@ from pendolo.analysis.rig_linear import (
     rig_linearize,
     rig_transfer_functions,
 )
-from pendolo.params import preset
+from pendolo.params import params_from_mapping, preset
 from pendolo.physics.motor import back_emf_damping, force_per_volt
 from pendolo.physics.rig import rig_dynamics
 
@@ -152,3 +152,20 @@ def test_jacobians_vectorised():
     assert A.shape == (2, 4, 4) and B.shape == (2, 4, 1)
     A1, B1 = rig_jacobians(X[1], -0.3, ROTOR)
     assert np.allclose(A[1], A1) and np.allclose(B[1], B1)
+
+
+def test_round_off_is_not_a_numerator_term_of_a_weak_motor():
+    # a motor 91 times weaker in K, 40 times in R_a and 24000 times in V_max, on a heavy slow
+    # rig (all within the ranges): its true L_Phi numerator is tiny, ss2tf's round-off in
+    # the s^2 term (the size of the characteristic polynomial's own coefficient times 1e-16)
+    # must not stand beside it as a term, nor its zero at the origin become two
+    import warnings
+
+    weak = params_from_mapping({"cartpole": {"M": 50, "m": 0.001, "L": 5, "I": 100,
+                                             "g": 0.001, "b": 100, "eta": 10},
+                                "motor": {"K": 0.001, "R_a": 1000, "V_max": 0.001}})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                 # and scipy's warning is not shown
+        L = rig_transfer_functions(weak)["phi_ticks_over_pwm"]
+    assert len(L["num"]) == 2 and L["num"][-1] == 0.0 and 0.0 < L["gain"] < 1e-9
+    assert L["zeros"] == [[0.0, 0.0]]

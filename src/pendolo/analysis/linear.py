@@ -30,6 +30,7 @@ __all__ = [
     "minimal",
     "monic",
     "open_loop_poles",
+    "siso_tf",
     "transfer_functions",
 ]
 
@@ -161,11 +162,34 @@ def minimal(tf: control.TransferFunction) -> control.TransferFunction:
     return control.tf(_clean(tf.num[0][0]), _clean(tf.den[0][0]))
 
 
-def _siso(sys: control.StateSpace, output: int) -> control.TransferFunction:
-    import control
+NUM_ROUNDOFF = 1e-12
+"""A numerator coefficient of a state space's transfer function below this times the
+characteristic polynomial's coefficient of the same power is round-off (:func:`siso_tf`)."""
 
-    # ss2tf keeps the pole at 0 of the x integrator in phi's channel, where a zero cancels it
-    return minimal(control.ss2tf(sys[output, 0]))
+
+def siso_tf(sys: control.StateSpace, output: int) -> control.TransferFunction:
+    """The minimal transfer function from the first input to ``output``.
+
+    ``ss2tf`` takes the numerator as a difference of two characteristic polynomials, so a
+    coefficient that should be 0 comes out as round-off of the size of the characteristic
+    polynomial's coefficient of that power, which can dwarf a small true numerator (a weak
+    motor): those are dropped (:data:`NUM_ROUNDOFF`) before :func:`minimal`, and scipy's
+    warning about them is not passed on. ss2tf keeps the pole at 0 of the x integrator in
+    phi's channel, where a zero cancels it: :func:`minimal` cancels the pair.
+    """
+    import warnings
+
+    import control
+    from scipy.signal import BadCoefficients
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BadCoefficients)
+        tf = control.ss2tf(sys[output, 0])
+    num, den = np.atleast_1d(tf.num[0][0]).copy(), np.atleast_1d(tf.den[0][0])
+    width = min(num.size, den.size)                     # powers align from the constant
+    tail, scale = num[num.size - width:], np.abs(den[den.size - width:])
+    tail[np.abs(tail) <= NUM_ROUNDOFF * scale] = 0.0
+    return minimal(control.tf(num if np.any(num) else [0.0], den))
 
 
 def transfer_functions(params: CartPoleParams | RigParams,
@@ -180,8 +204,8 @@ def transfer_functions(params: CartPoleParams | RigParams,
         About ``"down"`` the angle is theta, the keys stay the same.
     """
     sys = linearize(params, where)
-    phi_u = _siso(sys, 1)
-    x_u = _siso(sys, 0)
+    phi_u = siso_tf(sys, 1)
+    x_u = siso_tf(sys, 0)
     x_phi = minimal(x_u / phi_u)
     return {"phi_over_force": phi_u, "x_over_force": x_u, "x_over_phi": x_phi}
 

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from pendolo.analysis.linear import jacobians, minimal, monic
+from pendolo.analysis.linear import jacobians, monic, siso_tf
 from pendolo.params import RigParams
 from pendolo.physics.layout import STATE_SIZE
 from pendolo.physics.motor import bridge_gain, effective_cartpole, motor_speed
@@ -201,7 +201,7 @@ def rig_transfer_functions(params: RigParams) -> dict[str, dict[str, Any]]:
     sys = rig_linearize(params)
     out = {}
     for key, row in (("phi_ticks_over_pwm", 1), ("x_ticks_over_pwm", 0)):
-        tf = minimal(control.ss2tf(sys[row, 0]))
+        tf = siso_tf(sys, row)
         tf = control.tf(tf.num[0][0], tf.den[0][0], inputs=["duty"],
                         outputs=[sys.output_labels[row]], name=key)
         out[key] = _describe(tf, "ticks per unit duty")
