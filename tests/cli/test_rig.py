@@ -110,6 +110,7 @@ def test_gains_start_and_a_5_s_log_lose_nothing_and_balance(tmp_path: Path) -> N
 @pytest.mark.slow
 def test_refusals_busy_ports_stop_and_the_dump(tmp_path: Path) -> None:
     with virtual_rig(tmp_path, "--controller", "lqg") as rig:
+        booted = time.monotonic()
         link = str(rig.link)
         ok(pendolo("rig", "send", "--port", link, "start", cwd=tmp_path))
         time.sleep(0.5)
@@ -137,6 +138,9 @@ def test_refusals_busy_ports_stop_and_the_dump(tmp_path: Path) -> None:
         (tmp_path / "g.toml").write_text('preset = "tuned"\nkp_x = -0.0008\n')
         assert ok(pendolo("rig", "set", "--port", link, "--gains", "g.toml", cwd=tmp_path)) == (
             "law: cascade loaded from 11 floats\n")
+        # the log holds the board's last 1024 samples (5.12 s at 5 ms) since it booted: a
+        # quick machine gets here sooner, so wait for a full log
+        time.sleep(max(0.0, 1024 * 0.005 + 0.5 - (time.monotonic() - booted)))
         doc = json.loads(ok(pendolo("rig", "log", "--port", link, "--dump", "-o", "dump.csv",
                                     "--json", cwd=tmp_path)))
         assert doc["records"] == 1024 and doc["law"] == "cascade"
