@@ -43,7 +43,9 @@ __all__ = [
     "RigParams",
     "SensorParams",
     "TimingParams",
+    "at_cart_of",
     "check_spread",
+    "field_meta",
     "fields_of",
     "load_params",
     "load_params_file",
@@ -96,6 +98,18 @@ def _rule(meta: Mapping[str, Any]) -> str:
     left = f"> {lo:g}" if meta["lo_open"] else f">= {lo:g}"
     whole = "an integer " if meta["kind"] is int else ""
     return f"{whole}{left}{unit} and <= {hi:g}{unit}"
+
+
+def field_meta(cls: type, name: str) -> Mapping[str, Any]:
+    """A parameter's metadata (unit, meaning, allowed interval) by its dataclass and name."""
+    return next(f.metadata for f in fields(cls) if f.name == name)
+
+
+def at_cart_of(rotor: Any, tau_m: Any, r: Any) -> Any:
+    """A rotor's inertia or friction seen at the cart through the gearing, ``rotor (tau_m /
+    r)^2`` [kg or N s/m]: the one copy of the law (thesis ch. 9), which the range check of
+    :class:`RigParams` and :func:`pendolo.physics.motor.reflected_mass` both use."""
+    return rotor * (tau_m / r) ** 2
 
 
 def _validate(section: str, obj: object) -> None:
@@ -282,18 +296,17 @@ class RigParams:
         # cart's mass and beta (tau_m/r)^2 to its damping (the effective cart-pendulum the
         # equations use): the sums must stay within M's and b's own ranges.
         mo, cp = self.motor, self.cartpole
-        gear2 = (mo.tau_m / mo.r) ** 2
         for rotor, cart in (("J_m", "M"), ("beta", "b")):
-            meta = next(f.metadata for f in fields(cp) if f.name == cart)
+            meta = field_meta(CartPoleParams, cart)
             own, value = getattr(cp, cart), getattr(mo, rotor)
-            if own + value * gear2 > meta["hi"]:
-                unit = next(f.metadata["unit"] for f in fields(mo) if f.name == rotor)
+            if own + at_cart_of(value, mo.tau_m, mo.r) > meta["hi"]:
+                per_unit = at_cart_of(1.0, mo.tau_m, mo.r)
                 raise ParameterError(
                     f"motor.{rotor} must keep cartpole.{cart} + motor.{rotor} (tau_m / r)^2 "
                     f"<= {meta['hi']:g} {meta['unit']} (the rotor seen at the cart): "
-                    f"motor.{rotor} <= {(meta['hi'] - own) / gear2:.3g} {unit} with "
-                    f"cartpole.{cart} = {own:g} and tau_m / r = {math.sqrt(gear2):g}, "
-                    f"got {value!r}")
+                    f"motor.{rotor} <= {(meta['hi'] - own) / per_unit:.3g} "
+                    f"{field_meta(MotorParams, rotor)['unit']} with cartpole.{cart} = "
+                    f"{own:g} and tau_m / r = {math.sqrt(per_unit):g}, got {value!r}")
 
     def to_dict(self) -> dict[str, dict[str, float]]:
         """The parameters as nested plain dictionaries, one per section."""

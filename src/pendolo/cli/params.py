@@ -69,9 +69,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _hi(name: str) -> str:
     """The upper bound of a cart-pendulum parameter, with its unit."""
-    from dataclasses import fields
+    from pendolo.params import CartPoleParams, field_meta
 
-    from pendolo.params import CartPoleParams
-
-    meta = next(f.metadata for f in fields(CartPoleParams) if f.name == name)
+    meta = field_meta(CartPoleParams, name)
     return f"{meta['hi']:g} {meta['unit']}"

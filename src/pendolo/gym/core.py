@@ -140,8 +140,7 @@ def settings(task: str, *, params: RigParams | None = None, T_s: float | None = 
         check_spread(lambda f: _scaled(params, f), RANDOMIZED_COUNT, spread,
                      f"randomize={spread:g}")
     return Settings(task, params, T, _number("time_limit_s", time_limit_s, T, 3600.0, " s"),
-                    spread, _number("noise", noise, 0.0,
-                                                                      100.0, " ticks"),
+                    spread, _number("noise", noise, 0.0, 100.0, " ticks"),
                     delay, observation, _number("tap_Ns", tap_Ns, 0.0, 10.0, " N s"),
                     _number("fall_limit_deg", fall_limit_deg, 0.1, 180.0, " deg"),
                     None if h_max is None else _number("h_max", h_max, 1e-5, T, " s"),

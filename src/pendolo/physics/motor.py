@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from pendolo.params import CartPoleParams, MotorParams, RigParams
+from pendolo.params import CartPoleParams, MotorParams, RigParams, at_cart_of
 
 if TYPE_CHECKING:
     import control
@@ -107,12 +107,12 @@ def cart_force(torque: ArrayLike, motor: MotorParams) -> Array:
 
 def reflected_mass(motor: MotorParams) -> float:
     """The rotor's inertia seen at the cart, ``J_m (tau_m / r)^2`` [kg]."""
-    return motor.J_m * (motor.tau_m / motor.r) ** 2
+    return float(at_cart_of(motor.J_m, motor.tau_m, motor.r))
 
 
 def reflected_damping(motor: MotorParams) -> float:
     """The rotor's friction seen at the cart, ``beta (tau_m / r)^2`` [N s/m]."""
-    return motor.beta * (motor.tau_m / motor.r) ** 2
+    return float(at_cart_of(motor.beta, motor.tau_m, motor.r))
 
 
 def back_emf_damping(motor: MotorParams) -> float:
