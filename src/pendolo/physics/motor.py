@@ -166,7 +166,7 @@ def effective_cartpole(params: RigParams) -> CartPoleParams:
 
 # --- H-bridge (thesis ch. 9) ----------------------------------------------------------
 
-def bridge_voltage_of(duty: Any, V_max: float, dead_band: float) -> Any:
+def bridge_voltage_of(duty: Any, V_max: Any, dead_band: Any) -> Any:
     """:func:`bridge_voltage` on plain numbers or arrays: the one copy of the H-bridge law.
 
     Uses ufuncs only, so numpy arrays, floats and a JIT compiler all take it unchanged.
@@ -176,7 +176,7 @@ def bridge_voltage_of(duty: Any, V_max: float, dead_band: float) -> Any:
     return V_max * np.sign(d) * frac            # never past full scale
 
 
-def armature_voltage_of(duty: Any, omega: Any, K: float, V_max: float, dead_band: float,
+def armature_voltage_of(duty: Any, omega: Any, K: Any, V_max: Any, dead_band: Any,
                         coast: bool) -> Any:
     """:func:`armature_voltage` on plain numbers or arrays (``coast``: bridge disabled)."""
     if coast:

@@ -14,15 +14,19 @@ from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 
 from pendolo.errors import InputError
-from pendolo.params import RigParams, check_spread, scaled_rig
+from pendolo.params import MotorParams, RigParams, check_spread, scaled_rig
 from pendolo.physics.motor import armature_of, armature_voltage_of, check_bridge, motor_speed_of
 
 if TYPE_CHECKING:
     from pendolo.sim.trajectory import Trajectory
 
-__all__ = ["MAX_SPREAD_PCT", "SPREAD_FIELDS", "random_rigs", "supply_energy"]
+Array = NDArray[np.float64]
+
+__all__ = ["MAX_SPREAD_PCT", "SPREAD_FIELDS", "random_rigs", "supply_energies",
+           "supply_energy"]
 
 SPREAD_FIELDS = (("motor", "R_a"), ("cartpole", "b"), ("motor", "V_max"), ("cartpole", "M"),
                  ("cartpole", "m"), ("cartpole", "L"), ("motor", "K"))
@@ -75,17 +79,46 @@ def supply_energy(traj: Trajectory, params: RigParams, *, bridge: str = "brake")
     (with ``L_a = 0`` the current follows the voltage and the back EMF at once; with
     ``L_a > 0`` it is the run's recorded current, ``traj.i_a``), held for ``T_s``; power
     the motor sends back while braking is not counted as returned (a bench supply does not
-    take it). The motor's own laws on the run's arrays (:mod:`pendolo.physics.motor`).
+    take it). The motor's own laws on the run's arrays (:mod:`pendolo.physics.motor`); one
+    run's row of :func:`supply_energies`.
     """
-    check_bridge(bridge)
-    mo = params.motor
-    if mo.L_a > 0.0 and traj.i_a is None:
+    if params.motor.L_a > 0.0 and traj.i_a is None:
         raise ValueError("supply_energy: the motor has an inductance (L_a > 0) but the run "
                          "recorded no current (traj.i_a)")
-    omega = motor_speed_of(traj.x_dot, mo.tau_m, mo.r)
-    volts = armature_voltage_of(traj.duty, omega, mo.K, mo.V_max, mo.dead_band,
-                                bridge == "coast")
-    current, _ = armature_of(volts, omega, traj.i_a, mo.K, mo.R_a, mo.L_a)
-    power = np.asarray(volts, dtype=float) * np.asarray(current, dtype=float)
-    T = float(traj.t[1] - traj.t[0]) if traj.t.size > 1 else 0.0
-    return float(np.sum(np.clip(power, 0.0, None)) * T)
+    i_a = None if traj.i_a is None else traj.i_a[None]
+    return float(supply_energies(traj.t, traj.x_dot[None], traj.duty[None], i_a, [params],
+                                 bridge=bridge)[0])
+
+
+def supply_energies(t: Array, x_dot: Array, duty: Array, i_a: Array | None,
+                    params: Sequence[RigParams], *, bridge: str = "brake") -> Array:
+    """:func:`supply_energy` of runs sampled at the same ``t``, one row each [J].
+
+    ``x_dot``, ``duty`` and ``i_a`` (the recorded current; None when no rig has an
+    inductance) are ``(rows, samples)``; ``params`` one rig per row. The rows without an
+    inductance are taken together, each rig's constants a column; one with an inductance
+    alone, on its recorded current.
+    """
+    check_bridge(bridge)
+    rows = len(params)
+    T = float(t[1] - t[0]) if np.size(t) > 1 else 0.0
+    out = np.empty(rows)
+    inductive = np.array([p.motor.L_a > 0.0 for p in params], dtype=bool)
+    for group in ([np.flatnonzero(~inductive)] if (~inductive).any() else []) + [
+            np.array([k]) for k in np.flatnonzero(inductive)]:
+        motors = [params[int(k)].motor for k in group]
+
+        def column(name: str, motors: list[MotorParams] = motors) -> Array:
+            return np.array([getattr(mo, name) for mo in motors])[:, None]
+
+        L_a = motors[0].L_a if len(motors) == 1 else 0.0     # a group: none has one
+        K, R_a = column("K"), column("R_a")
+        omega = motor_speed_of(x_dot[group], column("tau_m"), column("r"))
+        volts = armature_voltage_of(duty[group], omega, K, column("V_max"),
+                                    column("dead_band"), bridge == "coast")
+        current, _ = armature_of(volts, omega, None if i_a is None else i_a[group], K, R_a,
+                                 L_a)
+        power = np.ascontiguousarray(np.asarray(volts, dtype=float) *
+                                     np.asarray(current, dtype=float))  # rows summed in order
+        out[group] = np.sum(np.clip(power, 0.0, None), axis=1) * T
+    return out

@@ -15,17 +15,33 @@ import math
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from pendolo.errors import InputError
 from pendolo.params import RigParams
-from pendolo.robustness.rigs import supply_energy
-from pendolo.sim.trajectory import Trajectory
+from pendolo.physics.layout import RS
+from pendolo.robustness.rigs import supply_energies
+from pendolo.sim.trajectory import (
+    MIN_HOLD_S,
+    PHI_BAND_DEG,
+    X_BAND_M,
+    Trajectory,
+    settling_times,
+    steady_duties,
+    wrapped_phi,
+)
+
+if TYPE_CHECKING:
+    from pendolo.sim.batch import BatchRun
+
+Array = NDArray[np.float64]
 
 __all__ = ["BALANCED_DEG", "CONNECT_S", "JOB_RIGS", "SCHEMES", "Job", "Outcome",
-           "check_scheduler", "outcome_of", "percentiles", "run_job", "run_jobs"]
+           "batch_outcomes", "check_scheduler", "outcome_of", "outcomes_of", "percentiles",
+           "run_job", "run_jobs"]
 
 BALANCED_DEG = 2.0
 """A run succeeds when it ends without a fault and ``|phi| <= BALANCED_DEG`` over its last
@@ -75,14 +91,60 @@ class Outcome:
 
 def outcome_of(traj: Trajectory, params: RigParams) -> Outcome:
     """The :class:`Outcome` of one run."""
-    m = traj.metrics()
-    final = str(traj.mode[-1])
-    last = traj.t >= traj.t[-1] - 1.0
-    up = bool(np.max(np.abs(np.degrees(traj.phi[last])), initial=0.0) <= BALANCED_DEG)
-    return Outcome(success=final != "FAULT" and up, final_mode=final,
-                   phi_settle_s=m.phi_settle_s, x_settle_s=m.x_settle_s,
-                   peak_x_m=m.peak_x_m, duty_rms_steady=m.duty_rms_steady,
-                   energy_J=supply_energy(traj, params))
+    i_a = None if traj.i_a is None else traj.i_a[None]
+    return outcomes_of(traj.t, traj.x[None], traj.x_dot[None], traj.theta[None],
+                       traj.duty[None], i_a, [str(traj.mode[-1])], traj.disturbance_t,
+                       [params])[0]
+
+
+def outcomes_of(t: Array, x: Array, x_dot: Array, theta: Array, duty: Array,
+                i_a: Array | None, final_modes: Sequence[str], since: float,
+                params: Sequence[RigParams]) -> list[Outcome]:
+    """The :class:`Outcome` of runs sampled at the same ``t`` and released at ``since``.
+
+    The series are ``(rows, samples)``, one run per row (``i_a``: the recorded current,
+    None when no rig has an inductance); ``final_modes`` and ``params`` one per row. The
+    metrics are :meth:`~pendolo.sim.trajectory.Trajectory.metrics`' own, by the row
+    functions it calls, so a run's outcome is the same alone or among others.
+    """
+    phi_deg = np.degrees(wrapped_phi(theta))
+    phi_settle = settling_times(t, phi_deg, PHI_BAND_DEG, since=since, min_hold=MIN_HOLD_S)
+    x_settle = settling_times(t, x, X_BAND_M, since=since, min_hold=MIN_HOLD_S)
+    rms_steady, _ = steady_duties(t, duty, since=since)
+    after, last = t >= since, t >= t[-1] - 1.0
+    peak_x = np.max(np.abs(x[:, after]), axis=1, initial=0.0)
+    up = np.max(np.abs(phi_deg[:, last]), axis=1, initial=0.0) <= BALANCED_DEG
+    energy = supply_energies(t, x_dot, duty, i_a, params)
+
+    def known(v: float) -> float | None:
+        return None if math.isnan(v) else float(v)
+
+    return [Outcome(success=final_modes[k] != "FAULT" and bool(up[k]),
+                    final_mode=final_modes[k], phi_settle_s=known(phi_settle[k]),
+                    x_settle_s=known(x_settle[k]), peak_x_m=float(peak_x[k]),
+                    duty_rms_steady=known(rms_steady[k]), energy_J=float(energy[k]))
+            for k in range(len(final_modes))]
+
+
+def batch_outcomes(run: BatchRun, params: Sequence[RigParams]) -> list[Outcome]:
+    """The :class:`Outcome` of every rig of a batch run, in order: :func:`outcomes_of`
+    over the rigs that share a record (the same samples and release), as each one's
+    :meth:`~pendolo.sim.batch.BatchRun.trajectory` would give it."""
+    found: list[Outcome | None] = [None] * run.rigs
+    finals = run.final_modes()
+    shared: dict[tuple[int, float], list[int]] = {}
+    for i in range(run.rigs):
+        shared.setdefault((int(run.samples[i]), float(run.release_t[i])), []).append(i)
+    for (n, since), rows in shared.items():
+        idx = np.array(rows)
+        state = run.state[idx, :n]
+        i_a = state[:, :, RS.i_a] if run.inductive[idx].any() else None
+        for i, outcome in zip(rows, outcomes_of(
+                run.t[:n], state[:, :, RS.x], state[:, :, RS.x_dot], state[:, :, RS.theta],
+                run.duty[idx, :n], i_a, [finals[i] for i in rows], since,
+                [params[i] for i in rows]), strict=True):
+            found[i] = outcome
+    return [o for o in found if o is not None]
 
 
 def run_job(job: Job) -> list[Outcome]:
@@ -99,7 +161,7 @@ def run_job(job: Job) -> list[Outcome]:
                              scenario=list(job.scenarios), duration=job.duration,
                              noise=job.noise, delay=job.delay, seed=list(job.seeds),
                              telemetry=False)
-        return [outcome_of(run.trajectory(i, events=False), job.params[i]) for i in range(n)]
+        return batch_outcomes(run, job.params)
     from pendolo.sim import simulate
 
     return [outcome_of(simulate(job.params[i], controller=build(job.controller, job.design),

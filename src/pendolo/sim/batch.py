@@ -638,6 +638,11 @@ class BatchRun:
     def rigs(self) -> int:
         return int(self.duty.shape[0])
 
+    def final_modes(self) -> list[str]:
+        """Each rig's supervisor mode at the end of its run (:data:`MODES`)."""
+        last = self.mode[np.arange(self.rigs), self.samples - 1]
+        return [str(name) for name in _MODE_NAMES[last]]
+
     def trajectory(self, i: int, *, events: bool = True) -> Trajectory:
         """Rig ``i``'s run as :func:`pendolo.sim.simulate` returns it, events included.
 

@@ -11,7 +11,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["STEADY_AFTER_S", "Event", "Metrics", "Trajectory", "settling_time", "steady_duty"]
+__all__ = ["STEADY_AFTER_S", "Event", "Metrics", "Trajectory", "settling_time", "settling_times",
+           "steady_duties", "steady_duty", "wrapped_phi"]
 
 Array = NDArray[np.float64]
 
@@ -28,7 +29,8 @@ def steady_duty(t: Array, duty: Array, *, since: float,
     What a motor feels once the disturbance is over: a duty that flips sign every
     sample reverses the armature current and hammers the gearbox's backlash even when
     the rod looks still. Zero samples are skipped in counting sign changes. Both are
-    None when fewer than two samples lie in the span.
+    None when fewer than two samples lie in the span. One run's row of
+    :func:`steady_duties`.
 
     Examples
     --------
@@ -36,15 +38,43 @@ def steady_duty(t: Array, duty: Array, *, since: float,
     >>> steady_duty(t, np.array([0, 0, 0, 0, 0, 0, 0.1, -0.1, 0.1, 0.1]), since=0.0)
     (0.1, 1.3333333333333333)
     """
+    rms, reversals = steady_duties(t, np.asarray(duty, dtype=float)[None], since=since,
+                                   after=after)
+    if math.isnan(rms[0]):
+        return None, None
+    return float(rms[0]), float(reversals[0])
+
+
+def steady_duties(t: Array, duty: Array, *, since: float,
+                  after: float = STEADY_AFTER_S) -> tuple[Array, Array]:
+    """:func:`steady_duty` of each row of ``duty`` (runs sampled at the same ``t``).
+
+    Returns the RMS and the reversals per second, one entry per row; NaN where fewer
+    than two samples lie in the span. Each row's RMS is numpy's mean along the row, the
+    same sum whether the row comes alone or with others.
+    """
     t = np.asarray(t, dtype=float)
     window = t >= since + after - 1e-9
-    d = np.asarray(duty, dtype=float)[window]
-    if d.size < 2:
-        return None, None
+    d = np.ascontiguousarray(np.asarray(duty, dtype=float)[:, window])  # rows summed in order
+    rows, n = d.shape
+    if n < 2:
+        return np.full(rows, np.nan), np.full(rows, np.nan)
     span = float(t[window][-1] - t[window][0])
-    signs = np.sign(d[d != 0.0])
-    reversals = int(np.count_nonzero(signs[1:] != signs[:-1]))
-    return float(math.sqrt(np.mean(d**2))), reversals / span
+    signs = np.sign(d)
+    # the sign each sample continues: its own, or the last non-zero one before it
+    last = np.where(signs != 0.0, np.arange(n), -1)
+    np.maximum.accumulate(last, axis=1, out=last)
+    held = np.where(last >= 0, np.take_along_axis(signs, np.maximum(last, 0), axis=1), 0.0)
+    flips = (signs[:, 1:] != 0.0) & (held[:, :-1] != 0.0) & (signs[:, 1:] != held[:, :-1])
+    rms: Array = np.sqrt(np.mean(d**2, axis=1))
+    return rms, np.count_nonzero(flips, axis=1) / span
+
+def wrapped_phi(theta: Array) -> Array:
+    """The rod's angle from upright, wrapped to (-pi, pi] [rad], of the angle ``theta``
+    from hanging (any shape)."""
+    wrapped: Array = -np.remainder(np.pi - (np.asarray(theta) - np.pi), 2 * np.pi) + np.pi
+    return wrapped
+
 
 COUNT_NOUNS = {"end_stop": "contacts", "limit_switch": "presses", "saturation": "stretches"}
 """What :meth:`Event.describe` calls the parts of a merged event."""
@@ -99,7 +129,8 @@ def settling_time(t: Array, y: Array, band: float, *, since: float = 0.0,
     """Time after ``since`` from which ``|y| <= band`` holds to the end; None if never.
 
     A signal that enters the band less than ``min_hold`` seconds before the end of the
-    record has not been seen to settle, and gives None too.
+    record has not been seen to settle, and gives None too. One run's row of
+    :func:`settling_times`.
 
     Parameters
     ----------
@@ -118,18 +149,33 @@ def settling_time(t: Array, y: Array, band: float, *, since: float = 0.0,
     >>> settling_time(np.arange(5.0), np.array([3, 2, 0.5, 0.1, 0.0]), 1.0)
     2.0
     """
-    t = np.asarray(t, dtype=float)
-    y = np.asarray(y, dtype=float)
-    after = t >= since
-    t, y = t[after], y[after]
-    if t.size == 0 or abs(y[-1]) > band:
-        return None
-    outside = np.flatnonzero(np.abs(y) > band)
-    entered = t[0] if outside.size == 0 else t[outside[-1] + 1]
-    if t[-1] - entered < min_hold - 1e-12:
-        return None
-    return round(float(entered - since), 9)       # k T_s differences: no round-off digits
+    found = settling_times(t, np.asarray(y, dtype=float)[None], band, since=since,
+                           min_hold=min_hold)[0]
+    return None if math.isnan(found) else float(found)
 
+
+def settling_times(t: Array, y: Array, band: float, *, since: float = 0.0,
+                   min_hold: float = 0.0) -> Array:
+    """:func:`settling_time` of each row of ``y`` (runs sampled at the same ``t``).
+
+    Returns one time per row [s from ``since``], NaN where the row never settles.
+    """
+    t = np.asarray(t, dtype=float)
+    after = t >= since
+    t, y = t[after], np.asarray(y, dtype=float)[:, after]
+    found = np.full(y.shape[0], np.nan)
+    if t.size == 0:
+        return found
+    outside = np.abs(y) > band
+    # the first sample of each row's last stay inside the band (0: inside throughout)
+    inside_from = np.where(outside.any(axis=1),
+                           t.size - np.argmax(outside[:, ::-1], axis=1), 0)
+    ends_inside = ~outside[:, -1]
+    entered = t[np.minimum(inside_from, t.size - 1)]
+    held = ~(t[-1] - entered < min_hold - 1e-12)
+    for row in np.flatnonzero(ends_inside & held):
+        found[row] = round(float(entered[row] - since), 9)   # k T_s: no round-off digits
+    return found
 
 @dataclass(frozen=True)
 class Metrics:
@@ -193,9 +239,8 @@ class Trajectory:
 
     @property
     def phi(self) -> Array:
-        """Rod angle from upright, wrapped to (-pi, pi] [rad]."""
-        wrapped: Array = -np.remainder(np.pi - (self.theta - np.pi), 2 * np.pi) + np.pi
-        return wrapped
+        """Rod angle from upright, wrapped to (-pi, pi] [rad] (:func:`wrapped_phi`)."""
+        return wrapped_phi(self.theta)
 
     @property
     def phi_unwrapped(self) -> Array:
