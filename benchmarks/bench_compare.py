@@ -9,8 +9,10 @@ LQG, through
   same controller (designed once, for the nominal rig, as compare does) and the same
   outcomes computed from each trajectory.
 
-Both are warmed up first (numba compiles once per process). Prints the wall times, the
-ratio, and whether the two agree on every run's success. No assertion: machines differ.
+Both are warmed up first (numba compiles once per process), then timed in alternating
+rounds; the best round of each counts (the machine is shared: what slows a round is the
+other load, not the code). Prints every round, the ratio of the best, and whether the
+two agree on every run's success. No assertion: machines differ.
 """
 
 from __future__ import annotations
@@ -25,25 +27,32 @@ from pendolo.robustness.sweep import outcome_of
 from pendolo.sim import simulate
 
 RIGS, SPREAD, SEED, DURATION, CONTROLLER = 1000, 20.0, 1, 10.0, "lqg"
+ROUNDS = 3
 
 
 def main() -> None:
     params = preset()
     compare(params, [CONTROLLER], rigs=4, seed=SEED, duration=1.0)          # compile
     simulate(params, controller=CONTROLLER, duration=1.0)
-    t0 = time.perf_counter()
-    ours = compare(params, [CONTROLLER], rigs=RIGS, spread_pct=SPREAD, seed=SEED, duration=DURATION)
-    t_ours = time.perf_counter() - t0
     rigs, seeds = random_rigs(params, RIGS, SPREAD, SEED), rig_seeds(SEED, RIGS)
-    t0 = time.perf_counter()
-    controller = build(CONTROLLER, params)            # simulate() resets it for each run
-    peer = [outcome_of(simulate(p, controller=controller, scenario="tap", duration=DURATION,
-                                seed=s), p) for p, s in zip(rigs, seeds, strict=True)]
-    t_peer = time.perf_counter() - t0
+    t_ours, t_peer = [], []
+    for k in range(ROUNDS):
+        t0 = time.perf_counter()
+        ours = compare(params, [CONTROLLER], rigs=RIGS, spread_pct=SPREAD, seed=SEED,
+                       duration=DURATION)
+        t_ours.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        controller = build(CONTROLLER, params)        # simulate() resets it for each run
+        peer = [outcome_of(simulate(p, controller=controller, scenario="tap",
+                                    duration=DURATION, seed=s), p)
+                for p, s in zip(rigs, seeds, strict=True)]
+        t_peer.append(time.perf_counter() - t0)
+        print(f"round {k + 1}: compare {t_ours[-1]:6.2f} s, simulate() x {RIGS} "
+              f"{t_peer[-1]:6.2f} s", flush=True)
     agree = [o.success for o in ours.outcomes[CONTROLLER]] == [o.success for o in peer]
-    print(f"compare, {RIGS} rigs x {DURATION:g} s ({CONTROLLER}): {t_ours:7.2f} s")
-    print(f"{RIGS} sequential simulate() calls:     {t_peer:7.2f} s")
-    print(f"ours / peer: {t_peer / t_ours:.1f}x faster; the same successes: {agree}")
+    print(f"compare, {RIGS} rigs x {DURATION:g} s ({CONTROLLER}), best: {min(t_ours):7.2f} s")
+    print(f"{RIGS} sequential simulate() calls, best:     {min(t_peer):7.2f} s")
+    print(f"ours / peer: {min(t_peer) / min(t_ours):.1f}x faster; the same successes: {agree}")
 
 
 if __name__ == "__main__":

@@ -21,6 +21,7 @@ that preset (``thesis`` by default).
 
 from __future__ import annotations
 
+import functools
 import math
 import tomllib
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -100,9 +101,16 @@ def _rule(meta: Mapping[str, Any]) -> str:
     return f"{whole}{left}{unit} and <= {hi:g}{unit}"
 
 
+@functools.cache
+def _metadata(cls: type) -> dict[str, Mapping[str, Any]]:
+    """Every field's metadata of a parameter dataclass, by name, in order (read once: a
+    sweep builds thousands of rigs, each checked field by field)."""
+    return {f.name: f.metadata for f in fields(cls)}
+
+
 def field_meta(cls: type, name: str) -> Mapping[str, Any]:
     """A parameter's metadata (unit, meaning, allowed interval) by its dataclass and name."""
-    return next(f.metadata for f in fields(cls) if f.name == name)
+    return _metadata(cls)[name]
 
 
 def at_cart_of(rotor: Any, tau_m: Any, r: Any) -> Any:
@@ -114,21 +122,19 @@ def at_cart_of(rotor: Any, tau_m: Any, r: Any) -> Any:
 
 def _validate(section: str, obj: object) -> None:
     """Check every field of a parameter dataclass against its metadata."""
-    for f in fields(obj):  # type: ignore[arg-type]
-        meta = f.metadata
-        value = getattr(obj, f.name)
-        key = f"{section}.{f.name}"
+    for name, meta in _metadata(type(obj)).items():
+        value = getattr(obj, name)
         kind = meta["kind"]
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ParameterError(f"{key} must be a number, got {shown(value)}")
+            raise ParameterError(f"{section}.{name} must be a number, got {shown(value)}")
         if kind is int and not isinstance(value, int):
-            raise ParameterError(f"{key} must be an integer, got {shown(value)}")
+            raise ParameterError(f"{section}.{name} must be an integer, got {shown(value)}")
         if isinstance(value, float) and not math.isfinite(value):
-            raise ParameterError(f"{key} must be a finite number, got {value!r}")
+            raise ParameterError(f"{section}.{name} must be a finite number, got {value!r}")
         lo, hi = meta["lo"], meta["hi"]
         below = value <= lo if meta["lo_open"] else value < lo
         if below or value > hi:     # ints of any size compare exactly with the float bounds
-            raise ParameterError(f"{key} must be {_rule(meta)}, got {shown(value)}")
+            raise ParameterError(f"{section}.{name} must be {_rule(meta)}, got {shown(value)}")
 
 
 def q_of(cos_theta: Any, M: Any, m: Any, L: Any, J: Any) -> Any:

@@ -37,6 +37,23 @@ def test_the_batch_and_the_single_run_agree_on_an_outcome():
     assert batch == single
 
 
+def test_a_batchs_outcomes_are_each_trajectorys_own():
+    # rigs of different records (a later release, a longer run) and motors (one with an
+    # inductance) in one batch: each outcome is its own trajectory's
+    from pendolo.robustness.sweep import batch_outcomes, outcome_of
+
+    params = preset()
+    coil = replace(params, motor=replace(params.motor, L_a=2e-3))
+    rigs = [params, coil, params, coil, params]
+    run = simulate_batch(rigs, controller="cascade:tuned",
+                         scenario=["tap", "tap", "start", "tilt:3", "tilt:25"], duration=3.0,
+                         telemetry=False)
+    assert len(set(run.samples.tolist())) == 2 and run.final_modes()[-1] == "FAULT"
+    found = batch_outcomes(run, rigs)
+    assert found == [outcome_of(run.trajectory(i), p) for i, p in enumerate(rigs)]
+    assert found[1].energy_J > 0.5 and not found[-1].success
+
+
 def test_compare_flashes_the_nominal_design_onto_every_drawn_rig():
     # the owner knows the nominal rig: the LQG designed for it runs on each drawn rig, as
     # simulate() runs it given that controller; a design per drawn rig is another run

@@ -319,6 +319,25 @@ def test_settling_time():
     assert settling_time(t, np.array([5, 5, 5, 5, 5, 0.0]), 1.0, min_hold=0.5) is None
 
 
+def test_the_row_metrics_are_each_runs_own():
+    # three runs sampled together: settled at 1.0 s, never, inside throughout (by hand)
+    from pendolo.sim.trajectory import settling_times, steady_duties, steady_duty
+
+    t = np.arange(0, 3, 0.5)
+    y = np.array([[5, 2, 0.1, 0.0, 0.2, 0.1], [5, 2, 0.1, 0.0, 0.2, 3.0], np.zeros(6)])
+    found = settling_times(t, y, 1.0)
+    assert found[0] == 1.0 and np.isnan(found[1]) and found[2] == 0.0
+    assert [settling_time(t, row, 1.0) for row in y] == [1.0, None, 0.0]
+    # the duty's RMS and sign changes, zeros skipped: +, -, (0), + is two reversals
+    duty = np.array([[0.1, -0.1, 0.0, 0.1, 0.1, 0.1], [0.2] * 6, [0.0] * 6])
+    rms, flips = steady_duties(t, duty, since=0.0, after=0.0)
+    assert flips.tolist() == [2 / 2.5, 0.0, 0.0]                # over the 2.5 s span
+    assert rms[1] == pytest.approx(0.2, rel=1e-15) and rms[2] == 0.0
+    assert [steady_duty(t, row, since=0.0, after=0.0) for row in duty] == list(zip(
+        rms.tolist(), flips.tolist(), strict=True))
+    assert steady_duty(t, duty[0], since=0.0, after=2.5) == (None, None)
+
+
 def test_metrics_and_csv():
     run = simulate(gains=INNER_ONLY, scenario="tilt:1", duration=2.0)
     m = run.metrics()

@@ -443,8 +443,13 @@ try:
 except ImportError:  # pragma: no cover - numba is a dependency
     raise ImportError("pendolo.sim.batch needs numba") from None
 
+_INLINED = (_switches, _run, _lqg_step)
+"""The parts numba copies into the kernel instead of calling, every sample: a call passes
+each array it takes (the law's matrices and memories, the switches' history) with its
+reference count taken and given back, which cost the closed loop a sixth of its time."""
+
 for _part in _JITABLE:
-    register_jitable(_part)
+    register_jitable(inline="always" if _part in _INLINED else "never")(_part)
 
 # swept_range lives in fastsensors: hashed too, so an edit of it compiles afresh
 closed_loop = numba.njit(parallel=True, cache=True)(_cache_safe(_closed_loop, _fastsensors))

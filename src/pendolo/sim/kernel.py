@@ -30,8 +30,8 @@ from pendolo.physics import rig as _rig
 from pendolo.physics.layout import RC, RS, STATE_SIZE, pack
 from pendolo.physics.rig import rig_derivative_of
 
-__all__ = ["COMPILED", "CORES", "TURN_MAX", "Turn", "advance", "advance_into", "constants",
-           "rk4_step", "rk4_step_turned"]
+__all__ = ["COMPILED", "CORES", "INLINED", "TURN_MAX", "Turn", "advance", "advance_into",
+           "constants", "rk4_step", "rk4_step_turned"]
 
 
 def constants(params: Any, *, bridge: str = "brake") -> Any:
@@ -198,6 +198,13 @@ _PARTS = (_derivative, _along, _combine, rk4_step, _turned, _derivative_turned,
           rk4_step_turned, _integrate)
 """The kernel's own steps, jitable as the cores."""
 
+INLINED = (_derivative, _derivative_turned, _rig.rig_derivative_of)
+"""The parts numba copies into their callers instead of calling: the rig's derivative, four
+times in every RK4 step. A call passes the packed constants as an array, with its
+reference count taken and given back; inlined, the step reads them in place, and an RK4
+step costs a quarter less (docs/simulation.md). Inlining the cores too saves a little
+more for several times the compile time."""
+
 _SOURCES = (_params, _cartpole, _motor, _rig, _layout)
 """The modules whose source the cached kernel depends on: the cores' and the layouts'."""
 
@@ -252,7 +259,7 @@ else:
     overload(np.sin)(_on_turns(_sin_of))
     overload(np.cos)(_on_turns(_cos_of))
     for _core in (*CORES, *_PARTS):
-        register_jitable(_core)
+        register_jitable(inline="always" if _core in INLINED else "never")(_core)
     COMPILED = True
     advance = numba.njit(cache=True)(_cache_safe(_advance))
     advance_into = numba.njit(cache=True)(_cache_safe(_advance_into))
