@@ -122,7 +122,8 @@ def at_cart_of(rotor: Any, tau_m: Any, r: Any) -> Any:
 
 def _validate(section: str, obj: object) -> None:
     """Check every field of a parameter dataclass against its metadata."""
-    for name, meta in _metadata(type(obj)).items():
+    cls: type = type(obj)
+    for name, meta in _metadata(cls).items():
         value = getattr(obj, name)
         kind = meta["kind"]
         if isinstance(value, bool) or not isinstance(value, int | float):
