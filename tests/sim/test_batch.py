@@ -278,3 +278,29 @@ def test_a_batch_that_diverges_says_when_and_where_in_plain_numbers() -> None:
     with pytest.raises(SimulationError, match=r"rig 0: the state became non-finite") as caught:
         simulate_batch([light], controller="cascade:tuned", scenario="tilt:1", duration=2.0)
     assert "np.float64" not in str(caught.value) and "x = " in str(caught.value)
+
+
+def test_the_compiled_stop_is_the_numpy_stop() -> None:
+    # one law (physics.sensors.end_stop_of) for the simulator's arrays and the kernel's
+    # scalars: the same state after the stop, to the bit, at, past and inside the stops
+    import numba
+
+    from pendolo.physics.layout import pack
+    from pendolo.physics.sensors import apply_end_stops
+    from pendolo.sim.batch import _end_stop
+
+    p = preset()
+    p = replace(p, motor=replace(p.motor, J_m=1e-5))        # the rotor stops with the cart
+    c, x_stop = pack(p), p.sensors.x_stop
+    one = numba.njit(lambda s, c, x_stop: _end_stop(s, c, x_stop))
+    rng = np.random.default_rng(7)
+    states = np.column_stack([rng.choice([-1, 1], 300) * rng.uniform(0.15, 0.25, 300),
+                              rng.normal(0, 2, 300), rng.uniform(-7, 7, 300),
+                              rng.normal(0, 10, 300), rng.normal(0, 1, 300)])
+    states[:20, 0] = np.sign(states[:20, 0]) * x_stop              # exactly at a stop
+    hits = 0
+    for s in states:
+        (after, hit), (want, want_hit) = one(tuple(s), c, x_stop), apply_end_stops(s, p)
+        assert list(after) == want.tolist() and hit == bool(want_hit)
+        hits += hit
+    assert 50 < hits < 250

@@ -21,13 +21,13 @@ Conventions, stated once for the sensor boundary:
 from __future__ import annotations
 
 from collections import deque
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from pendolo.params import CartPoleParams, RigParams, SensorParams
-from pendolo.physics.cartpole import cartpole_of, tap
+from pendolo.params import CartPoleParams, RigParams, SensorParams, q_of
+from pendolo.physics.cartpole import cartpole_of
 from pendolo.physics.motor import effective_cartpole
 
 __all__ = [
@@ -39,6 +39,7 @@ __all__ = [
     "SensorReadings",
     "apply_end_stops",
     "end_stop",
+    "end_stop_of",
     "ideal_ticks",
     "quantize",
 ]
@@ -444,14 +445,32 @@ def end_stop(state: ArrayLike, params: CartPoleParams | RigParams, *, x_min: flo
         raise ValueError(f"x_min must be < x_max, got {x_min!r} and {x_max!r}")
     cp = effective_cartpole(params) if isinstance(params, RigParams) else cartpole_of(params)
     st = np.array(state, dtype=float)
-    x, x_d = st[..., 0], st[..., 1]
+    st[..., 0], st[..., 1], st[..., 3], hit = end_stop_of(
+        st[..., 0], st[..., 1], st[..., 2], st[..., 3], x_min, x_max, cp.M, cp.m, cp.L, cp.J)
+    return st, np.asarray(hit)
+
+
+def end_stop_of(x: Any, x_d: Any, th: Any, th_d: Any, x_min: float, x_max: float, M: float,
+                m: float, L: float, J: float) -> tuple[Any, Any, Any, Any]:
+    """:func:`end_stop` on plain numbers or arrays: ``(x, x_dot, theta_dot, hit)``.
+
+    The one copy of the stop's law: the numpy simulator (:func:`end_stop`) and the batch's
+    compiled kernel (:mod:`pendolo.sim.batch`) both call it. ``M`` and ``J`` are the
+    cart's and the rod's as the stop sees them (the rotor reflected onto the cart). The
+    impulse is :func:`~pendolo.physics.cartpole.tap`'s, ``P = -x_dot q(theta) / J``, and the
+    cart's speed is set to exactly 0 (not ``x_dot + J P / q``, which leaves round-off).
+    Arithmetic and ufuncs only, so numba compiles it unchanged for one rig: the choices are
+    products with ``outward`` (1 or 0), which leave a velocity where no stop acts exactly
+    as it was (less a zero) and make ``v - v`` an exact 0 where one does.
+    """
     outward = ((x >= x_max) & (x_d > 0.0)) | ((x <= x_min) & (x_d < 0.0))
     hit = outward | (x > x_max) | (x < x_min)
-    st[..., 0] = np.clip(x, x_min, x_max)
-    P = np.where(outward, -x_d * cp.q_at(st[..., 2]) / cp.J, 0.0)
-    st[..., :4] = tap(st[..., :4], P, cp)
-    st[..., 1] = np.where(outward, 0.0, st[..., 1])       # exactly 0, not round-off
-    return st, hit
+    cos = np.cos(th)
+    q = q_of(cos, M, m, L, J)
+    P = (-x_d * q / J) * outward
+    jumped = x_d + J * P / q
+    return (np.minimum(np.maximum(x, x_min), x_max), jumped - jumped * outward,
+            th_d - m * L * cos * P / q, hit)
 
 
 def apply_end_stops(state: ArrayLike, params: RigParams) -> tuple[Array, NDArray[np.bool_]]:

@@ -50,10 +50,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pendolo.errors import InputError, SimulationError
-from pendolo.params import RigParams, TimingParams, preset, q_of
+from pendolo.params import RigParams, TimingParams, preset
 from pendolo.physics.layout import RC, RS, STATE_SIZE, pack_many
 from pendolo.physics.rig import H_MAX, rest_state, rig_tap
-from pendolo.physics.sensors import TIME_TOL
+from pendolo.physics.sensors import TIME_TOL, end_stop_of
 from pendolo.sim import fastsensors as _fastsensors
 from pendolo.sim.fastsensors import HERMITE_BULGE
 from pendolo.sim.fastsensors import swept_range as swept  # compiled too, below
@@ -110,20 +110,11 @@ TWINS = ("cascade", "lqg")
 # ---------------------------------------------------------------- compiled parts
 
 def _end_stop(s: Any, c: Any, x_stop: float) -> Any:
-    """:func:`pendolo.physics.sensors.apply_end_stops` on one rig's state tuple.
-
-    Returns ``(state, hit)``; the same operations in the same order as the numpy code.
-    """
+    """:func:`pendolo.physics.sensors.apply_end_stops` on one rig's state tuple, by the
+    stop's one law (:func:`~pendolo.physics.sensors.end_stop_of`). Returns ``(state, hit)``."""
     x, x_d, th, th_d, i_a = s
-    outward = (x >= x_stop and x_d > 0.0) or (x <= -x_stop and x_d < 0.0)
-    hit = outward or x > x_stop or x < -x_stop
-    x = min(max(x, -x_stop), x_stop)
-    if outward:
-        M, m, L, J = c[RC.M], c[RC.m], c[RC.L], c[RC.J]
-        q = q_of(np.cos(th), M, m, L, J)
-        P = -x_d * q / J
-        th_d = th_d - m * L * np.cos(th) * P / q
-        x_d = 0.0
+    x, x_d, th_d, hit = end_stop_of(x, x_d, th, th_d, -x_stop, x_stop, c[RC.M], c[RC.m],
+                                    c[RC.L], c[RC.J])
     return (x, x_d, th, th_d, i_a), hit
 
 

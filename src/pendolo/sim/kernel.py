@@ -27,6 +27,7 @@ from pendolo.physics import cartpole as _cartpole
 from pendolo.physics import layout as _layout
 from pendolo.physics import motor as _motor
 from pendolo.physics import rig as _rig
+from pendolo.physics import sensors as _sensors
 from pendolo.physics.layout import RC, RS, STATE_SIZE, pack
 from pendolo.physics.rig import rig_derivative_of
 
@@ -191,6 +192,7 @@ CORES = (
     _motor.armature_voltage_of,
     _rig.dry_friction_of,
     _rig.rig_derivative_of,
+    _sensors.end_stop_of,
 )
 """The physics functions the kernel calls, registered with numba as jitable."""
 
@@ -205,7 +207,7 @@ reference count taken and given back; inlined, the step reads them in place, and
 step costs a quarter less (docs/simulation.md). Inlining the cores too saves a little
 more for several times the compile time."""
 
-_SOURCES = (_params, _cartpole, _motor, _rig, _layout)
+_SOURCES = (_params, _cartpole, _motor, _rig, _layout, _sensors)
 """The modules whose source the cached kernel depends on: the cores' and the layouts'."""
 
 
