@@ -230,3 +230,12 @@ def test_a_key_above_the_sections_is_named_with_its_section(tmp_path):
     with pytest.raises(ParameterError, match=r"key 'M' must be inside a section, .* \(it "
                                              r"belongs in \[cartpole\]\)"):
         load_params(path)
+
+
+def test_the_armatures_time_constant_may_sit_on_its_limit():
+    # 0.0003 H over 30 Ohm is the 1e-5 s allowed, though the quotient rounds below it
+    from pendolo.params import MotorParams
+
+    assert MotorParams(L_a=3e-4, R_a=30.0).L_a == 3e-4
+    with pytest.raises(ParameterError, match=r"L_a >= 0\.0003 H with R_a = 30 Ohm"):
+        MotorParams(L_a=2.99e-4, R_a=30.0)

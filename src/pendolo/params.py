@@ -222,8 +222,9 @@ class MotorParams:
 
     def __post_init__(self) -> None:
         _validate("motor", self)
-        tau_e = self.L_a / self.R_a
-        if 0.0 < tau_e < MIN_ELECTRICAL_TIME_CONSTANT:
+        # L_a against the product, with a last-bit allowance: 0.0003 H over 30 Ohm is 1e-5 s
+        # though the quotient rounds to 9.999999999999999e-06
+        if 0.0 < self.L_a < MIN_ELECTRICAL_TIME_CONSTANT * self.R_a * (1.0 - 1e-12):
             raise ParameterError(
                 f"motor.L_a must be 0 or give L_a/R_a >= {MIN_ELECTRICAL_TIME_CONSTANT:g} s "
                 f"(L_a >= {MIN_ELECTRICAL_TIME_CONSTANT * self.R_a:g} H with R_a = "

@@ -803,6 +803,19 @@ def test_plain_pendolo_prints_the_help_and_exits_0(tmp_path: Path) -> None:
     assert proc.stdout.startswith("usage: pendolo") and "simulate" in proc.stdout
 
 
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs Linux's /dev/full")
+@pytest.mark.parametrize("argv", [["params", "--rules"], ["model", "--json"]])
+def test_a_full_standard_output_is_one_line_and_exit_2(tmp_path: Path, argv: list[str]) -> None:
+    # a short text fails at the flush, a long one while it is printed: both one line
+    with open("/dev/full", "w") as full:
+        proc = subprocess.run([sys.executable, "-m", "pendolo", *argv], cwd=tmp_path,
+                              stdout=full, stderr=subprocess.PIPE, text=True, env=ENV,
+                              stdin=subprocess.DEVNULL, timeout=TIMEOUT_S)
+    assert proc.returncode == 2
+    assert proc.stderr == (f"pendolo {argv[0]}: error: the standard output could not be "
+                           "written (No space left on device)\n")
+
+
 def test_every_gains_option_offers_tuned() -> None:
     from pendolo.cli import build_parser
 

@@ -92,6 +92,8 @@ def test_compare_is_the_same_for_a_seed_and_names_every_field():
     # the thesis' printed gains lose the rod after the tap (docs/simulation.md); LQG keeps it
     assert theory["success_rate"] == 0.0 and theory["faults"] == 12
     assert lqg["success_rate"] == 1.0
+    # a faulted run's motor is off: no steady duty to compare, not the gentlest one
+    assert theory["duty_rms_steady"] == {"p10": None, "p50": None, "p90": None}
     for key in ("phi_settle_s", "x_settle_s", "peak_x_m", "duty_rms_steady", "energy_J"):
         p = lqg[key]
         assert p["p10"] <= p["p50"] <= p["p90"]

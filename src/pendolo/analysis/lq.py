@@ -323,8 +323,20 @@ def kalman_gain(A: ArrayLike, G: ArrayLike, C: ArrayLike, QN: ArrayLike, RN: Arr
 
     A, G, C = (np.asarray(v, dtype=float) for v in (A, G, C))
     RN = np.atleast_2d(np.asarray(RN, dtype=float))
-    _Lp, P, _E = control.dlqe(A, G, C, np.atleast_2d(np.asarray(QN, dtype=float)), RN)
-    P = np.asarray(P, dtype=float)
+    try:
+        _Lp, P, _E = control.dlqe(A, G, C, np.atleast_2d(np.asarray(QN, dtype=float)), RN)
+    except (ValueError, np.linalg.LinAlgError, control.ControlArgument) as exc:
+        P = np.full_like(A, np.nan)
+        cause = f"python-control: {exc}"
+    else:
+        P = np.asarray(P, dtype=float)
+        cause = "its covariance is not finite"
+    if not np.all(np.isfinite(P)):
+        fastest = float(np.max(np.abs(np.linalg.eigvals(A))))
+        raise InputError(f"the Kalman filter has no steady state for this model ({cause}): "
+                         f"its fastest sampled pole is at |z| = {fastest:.4g}; a pole that far "
+                         "outside the unit circle needs a shorter sample period (timing.T_s) "
+                         "or a slower plant")
     M = np.linalg.solve(C @ P @ C.T + RN, C @ P).T
     return M, P, np.linalg.eigvals(A @ (np.eye(A.shape[0]) - M @ C)).astype(complex)
 

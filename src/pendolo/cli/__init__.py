@@ -129,6 +129,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parse(parser, argv)
     try:
         status: int = args._run(args)
+        sys.stdout.flush()                   # a short text fails here, not at the exit
     except InputError as exc:
         print(f"pendolo {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
@@ -141,6 +142,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `pendolo model | head`: the reader left
         _silence_stdout()
         return 0
+    except OSError as exc:
+        # files are written through an OutputPlan and read through pendolo.io, which turn
+        # their OSErrors into InputErrors: what is left is the standard output (a full disk)
+        _silence_stdout()
+        print(f"pendolo {args.command}: error: the standard output could not be written "
+              f"({exc.strerror or exc})", file=sys.stderr)
+        return 2
     return status
 
 

@@ -28,7 +28,7 @@ if TYPE_CHECKING:
     from pendolo.controllers.supervisor import Supervisor
     from pendolo.params import RigParams
 
-__all__ = ["LAWS", "LawEntry", "build", "cascade_gains", "parse_spec"]
+__all__ = ["LAWS", "LawEntry", "build", "cascade_gains", "parse_spec", "same_controller"]
 
 
 @dataclass(frozen=True)
@@ -62,6 +62,21 @@ def parse_spec(spec: str) -> tuple[str, str | None]:
         raise InputError(f"controller spec {spec!r}: unknown law {name!r}; expected one of "
                          + ", ".join(e.usage for e in LAWS.values()))
     return name, (arg if sep else None)
+
+
+def same_controller(spec: str) -> tuple[str, str]:
+    """What ``spec`` names, the same for two spellings of one controller: the law, and its
+    argument with the law's default filled in (``cascade`` is ``cascade:theory``) and a
+    file by its resolved path (``lqg:a.toml`` is ``lqg:./a.toml``).
+
+    >>> same_controller("cascade") == same_controller("cascade:theory")
+    True
+    """
+    import os
+
+    name, arg = parse_spec(spec)
+    arg = (arg or "").strip() or ("theory" if name == "cascade" else "")
+    return name, (os.path.realpath(arg) if arg and os.path.isfile(arg) else arg)
 
 
 def cascade_gains(spec: str) -> GainSet:

@@ -62,15 +62,18 @@ def compare(params: RigParams, controllers: Sequence[str], *, rigs: int = 100,
         ``controller``, ``runs``, ``success_rate``, ``faults`` and, for each of
         :data:`METRICS`, its ``p10``, ``p50`` and ``p90``.
     """
-    from pendolo.controllers.build import build
+    from pendolo.controllers.build import build, same_controller
 
     parse_scenario(scenario)
     if not controllers:
         raise InputError("--controllers must name at least one controller")
-    twice = sorted({spec for spec in controllers if list(controllers).count(spec) > 1})
-    if twice:                                    # the outcomes are kept by spec
-        raise InputError(f"--controllers must name each controller once, got "
-                         f"{', '.join(map(repr, twice))} more than once")
+    named = [same_controller(spec) for spec in controllers]
+    twice = [spec for k, spec in enumerate(controllers) if named[k] in named[:k]]
+    if twice:                    # the outcomes are kept by spec; a controller twice is one
+        first = [controllers[named.index(same_controller(spec))] for spec in twice]
+        raise InputError("--controllers must name each controller once, got " + ", ".join(
+            f"{spec!r}" + (f" (the same as {one!r})" if one != spec else " more than once")
+            for spec, one in zip(twice, first, strict=True)))
     for spec in controllers:
         build(spec, params)                      # a bad spec fails before any run
     drawn = random_rigs(params, rigs, spread_pct, seed)

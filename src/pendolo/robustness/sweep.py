@@ -83,6 +83,8 @@ class Outcome:
     x_settle_s: float | None
     peak_x_m: float
     duty_rms_steady: float | None
+    """The duty's steady RMS (:func:`~pendolo.sim.trajectory.steady_duty`); ``None`` for a
+    run that faulted, whose motor was switched off: its zero is no effort to compare."""
     energy_J: float
 
     def as_dict(self) -> dict[str, Any]:
@@ -122,7 +124,9 @@ def outcomes_of(t: Array, x: Array, x_dot: Array, theta: Array, duty: Array,
     return [Outcome(success=final_modes[k] != "FAULT" and bool(up[k]),
                     final_mode=final_modes[k], phi_settle_s=known(phi_settle[k]),
                     x_settle_s=known(x_settle[k]), peak_x_m=float(peak_x[k]),
-                    duty_rms_steady=known(rms_steady[k]), energy_J=float(energy[k]))
+                    duty_rms_steady=(None if final_modes[k] == "FAULT"
+                                     else known(rms_steady[k])),
+                    energy_J=float(energy[k]))
             for k in range(len(final_modes))]
 
 
