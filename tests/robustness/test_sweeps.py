@@ -217,3 +217,39 @@ def test_a_scheduler_that_does_not_answer_is_one_line():
     assert done.returncode == 2 and done.stdout == ""
     assert done.stderr.count("\n") == 1
     assert "--scheduler tcp://127.0.0.1:1: no Dask scheduler answers there" in done.stderr
+
+
+@pytest.mark.parametrize("peer", ["silent", "garbage"])
+def test_something_that_is_no_scheduler_is_one_line(peer: str) -> None:
+    # a listener that never answers the handshake (a client would wait forever) and one
+    # that sends bytes which are no message (read as a frame of exabytes): both refused
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(4)
+    port = server.getsockname()[1]
+    held = []
+
+    def serve() -> None:
+        while True:
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                return
+            held.append(conn)
+            if peer == "garbage":
+                conn.sendall(b"\xff" * 64 + b"not a scheduler" * 50)
+
+    threading.Thread(target=serve, daemon=True).start()
+    try:
+        done = subprocess.run([sys.executable, "-m", "pendolo", "compare", "--rigs", "1",
+                               "--scheduler", f"tcp://127.0.0.1:{port}"], capture_output=True,
+                              text=True, timeout=120, check=False)
+    finally:
+        server.close()
+        for conn in held:
+            conn.close()
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr.count("\n") == 1, done.stderr
+    assert f"--scheduler tcp://127.0.0.1:{port}: no Dask scheduler answers there" in done.stderr

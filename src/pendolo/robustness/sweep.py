@@ -227,6 +227,37 @@ def check_scheduler(address: str) -> None:
                          f"{address!r}")
 
 
+def _probe(address: str) -> None:
+    """Ask ``address`` who it is, within :data:`CONNECT_S`, before a client connects.
+
+    A client given an address where something else listens (a web server, a stray
+    service) can wait forever for the scheduler's handshake, or read the other side's
+    bytes as a message of exabytes; a Dask scheduler answers ``identity`` with its type.
+    """
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def ask() -> Any:
+        comm = await connect(address, timeout=CONNECT_S)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    try:
+        reply = asyncio.run(asyncio.wait_for(ask(), CONNECT_S))
+    except Exception as exc:        # a closed port, a silent peer, bytes that are no message
+        reason = (f"no answer within {CONNECT_S:g} s" if isinstance(exc, TimeoutError)
+                  else f"{type(exc).__name__}: {exc}")
+        raise InputError(f"--scheduler {address}: no Dask scheduler answers there "
+                         f"({reason})") from None
+    if not (isinstance(reply, dict) and reply.get("type") == "Scheduler"):
+        raise InputError(f"--scheduler {address}: what answers there is not a Dask "
+                         f"scheduler (it says {str(reply)[:60]!r})")
+
+
 def _run_on_dask(jobs: Sequence[Job], scheduler: str,
                  report: Callable[[int], None]) -> list[list[Outcome]]:
     check_scheduler(scheduler)
@@ -235,9 +266,11 @@ def _run_on_dask(jobs: Sequence[Job], scheduler: str,
     except ImportError:
         raise InputError("--scheduler needs Dask's distributed scheduler: install the extra "
                          "pendolo[dask]") from None
+    if scheduler.startswith("tcp://"):
+        _probe(scheduler)
     try:
         client = Client(scheduler, timeout=f"{CONNECT_S:g}s", set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as exc:
+    except Exception as exc:        # what a peer that is no scheduler makes the client raise
         raise InputError(f"--scheduler {scheduler}: no Dask scheduler answers there "
                          f"({type(exc).__name__}: {exc})") from None
     try:
