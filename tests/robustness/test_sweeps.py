@@ -253,3 +253,12 @@ def test_something_that_is_no_scheduler_is_one_line(peer: str) -> None:
     assert done.returncode == 2 and done.stdout == ""
     assert done.stderr.count("\n") == 1, done.stderr
     assert f"--scheduler tcp://127.0.0.1:{port}: no Dask scheduler answers there" in done.stderr
+
+
+def test_no_tilt_is_recovered_when_upright_at_rest_is_not():
+    # the swing-up starts from hanging: let go upright at rest it does not hold the rod, so
+    # there is no largest tilt to report (not 0 degree, which would read as "only upright")
+    from pendolo.robustness.roa import tilt_words
+
+    assert largest_tilt(preset(), "swingup", duration=3.0) is None
+    assert tilt_words(None).startswith("none")

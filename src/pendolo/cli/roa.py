@@ -40,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     params = load(args)
-    from pendolo.robustness.roa import parse_grid, roa
+    from pendolo.robustness.roa import parse_grid, roa, tilt_words
 
     grid = parse_grid(args.grid)
     check_number("--phi-max", args.phi_max, lo=1.0, hi=90.0, unit="deg")
@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
           f"cart at rest in the centre, {args.duration:g} s each")
     print(f"  recovered: {100 * doc['recovered_fraction']:.1f} % of the grid")
     print(f"  the largest tilt at rest recovered, with every smaller one either side: "
-          f"{doc['largest_tilt_deg']:.2f} deg")
+          f"{tilt_words(doc['largest_tilt_deg'])}")
     if args.plot:
         print(f"wrote {args.plot}")
     return 0

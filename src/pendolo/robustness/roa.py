@@ -21,7 +21,8 @@ from pendolo.errors import InputError
 from pendolo.params import RigParams
 from pendolo.robustness.sweep import JOB_RIGS, Job, Outcome, run_job, run_jobs
 
-__all__ = ["MAX_GRID", "RegionOfAttraction", "largest_tilt", "parse_grid", "roa"]
+__all__ = ["MAX_GRID", "RegionOfAttraction", "largest_tilt", "parse_grid", "roa",
+           "tilt_words"]
 
 MAX_GRID = 201
 """Largest number of points along each axis."""
@@ -38,8 +39,9 @@ class RegionOfAttraction:
     """The rates [rad/s], ``M`` of them, along its rows."""
     recovered: NDArray[np.bool_]
     """``(M, N)``: True where the controller recovered the rod."""
-    largest_tilt_deg: float
-    """The largest tilt at rest recovered with every smaller one, either side [deg]."""
+    largest_tilt_deg: float | None
+    """The largest tilt at rest recovered with every smaller one, either side [deg]; None
+    when not even upright at rest is recovered."""
     duration: float
 
     def as_dict(self) -> dict[str, Any]:
@@ -74,17 +76,29 @@ def _job(spec: str, params: RigParams, tilts: Any, rates: Any, duration: float) 
                (0,) * len(scenarios))
 
 
+def tilt_words(deg: float | None) -> str:
+    """The largest tilt recovered, in words: ``11.25 deg``, or why there is none.
+
+    >>> tilt_words(11.25), tilt_words(None)
+    ('11.25 deg', 'none (not even the rod let go upright at rest)')
+    """
+    return "none (not even the rod let go upright at rest)" if deg is None else f"{deg:.2f} deg"
+
+
 def largest_tilt(params: RigParams, spec: str, *, duration: float = 10.0,
-                 limit_deg: float = 60.0, tol_deg: float = 0.25) -> float:
+                 limit_deg: float = 60.0, tol_deg: float = 0.25) -> float | None:
     """The largest tilt at rest recovered on both sides with every smaller one [deg].
 
-    Bisection between 0 (recovered: the rod let go upright at rest) and ``limit_deg``,
-    both sides at once, to ``tol_deg``; ``limit_deg`` when even that is recovered.
+    Bisection between 0 and ``limit_deg``, both sides at once, to ``tol_deg``;
+    ``limit_deg`` when even that is recovered; None when not even the rod let go upright
+    at rest is (a swing-up that starts from hanging, say).
     """
     def both(deg: float) -> bool:
         outs: list[Outcome] = run_job(_job(spec, params, [deg, -deg], [0.0, 0.0], duration))
         return all(o.success for o in outs)
 
+    if not both(0.0):
+        return None
     if both(limit_deg):
         return limit_deg
     lo, hi = 0.0, limit_deg

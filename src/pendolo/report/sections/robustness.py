@@ -20,7 +20,7 @@ SPREAD_PCT = 20.0
 def robustness_section(ctx: Context) -> Section:
     """The comparison's table and box plots, and two regions of attraction."""
     from pendolo.robustness.compare import compare
-    from pendolo.robustness.roa import roa
+    from pendolo.robustness.roa import roa, tilt_words
     from pendolo.viz.robustness import BOXES, plot_comparison, plot_region
 
     n, grid, dur = ctx.options.robustness_rigs, ctx.options.roa_grid, ctx.options.closedloop_s
@@ -52,7 +52,7 @@ def robustness_section(ctx: Context) -> Section:
                              title=f"Region of attraction, {spec} (cart at rest, centred)")
         plots.append(Plot(f"roa_{spec.replace(':', '_')}", fig,
                           f"{spec}: the initial states recovered; the largest tilt at rest "
-                          f"{region.largest_tilt_deg:.2f} deg"))
+                          f"{tilt_words(region.largest_tilt_deg)}"))
     parts: list[Part] = [
         paragraph("A builder knows the rig's masses, the motor's resistance and the friction "
                   f"to perhaps +-{SPREAD_PCT:g} % (the thesis' own R_a is inferred). Each "
