@@ -117,7 +117,8 @@ def run(args: argparse.Namespace) -> int:
                   for spec, outs in result.outcomes.items()}
         success = {c["controller"]: c["success_rate"] for c in doc["controllers"]}
         fig, _ = plot_comparison(values, success, title=(
-            f"{doc['rigs']} rigs within +-{doc['spread_pct']:g} %, scenario "
+            f"{doc['rigs']} rig{'s' if doc['rigs'] != 1 else ''} within "
+            f"+-{doc['spread_pct']:g} %, scenario "
             f"{doc['scenario']}" + (f", noise {doc['noise']:g} ticks" if doc["noise"] else "")
             + (", one sample late" if doc["delay"] else "")))
         plan.add(png, figure_png(fig))
@@ -125,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(doc)
         return 0
-    print(f"{doc['rigs']} random rigs (R_a, b, V_max, M, m, L, K within +-{doc['spread_pct']:g}"
+    print(f"{doc['rigs']} random rig{'s' if doc['rigs'] != 1 else ''} (R_a, b, V_max, M, m, L, "
+          f"K within +-{doc['spread_pct']:g}"
           f" %, seed {doc['seed']}), scenario {doc['scenario']}, {doc['duration_s']:g} s"
           + (f", noise {doc['noise']:g} ticks" if doc["noise"] else "")
           + (", each duty one sample late" if doc["delay"] else ""))

@@ -19,7 +19,7 @@ from pendolo.viz.canvas import subplots
 __all__ = ["BOXES", "plot_comparison", "plot_region"]
 
 BOXES = (("phi_settle_s", "phi settles [s]"), ("x_settle_s", "x settles [s]"),
-         ("peak_x_m", "peak |x| [m]"), ("duty_rms_steady", "steady RMS duty"),
+         ("peak_x_m", "peak |x| [m]"), ("duty_rms_steady", "steady RMS duty [of full scale]"),
          ("energy_J", "energy from the supply [J]"))
 """The quantities drawn, with their axis labels."""
 
@@ -28,8 +28,9 @@ def plot_comparison(values: Mapping[str, Mapping[str, Sequence[float | None]]],
                     success: Mapping[str, float], *, title: str) -> tuple[Figure, list[Axes]]:
     """One box plot per quantity of :data:`BOXES`, one box per controller.
 
-    ``values[controller][quantity]`` are the runs' values (``None``: that run never settled;
-    left out of its box); ``success[controller]`` its success rate, written under its box.
+    ``values[controller][quantity]`` are the runs' values (``None``: that run never settled,
+    or faulted; left out of its box, and a box with no run is marked so);
+    ``success[controller]`` its success rate, written under its box.
     """
     names = list(values)
     fig, axes = subplots(1, len(BOXES), width=3.2 * len(BOXES), height=4.0, squeeze=False)
@@ -38,6 +39,10 @@ def plot_comparison(values: Mapping[str, Mapping[str, Sequence[float | None]]],
         data = [np.array([v for v in values[n][key] if v is not None], dtype=float)
                 for n in names]
         ax.boxplot([d if d.size else np.array([np.nan]) for d in data], showfliers=True)
+        for k, d in enumerate(data, 1):
+            if not d.size:                 # no run settled, or every one faulted
+                ax.text(k, 0.5, "no run\nto show", transform=ax.get_xaxis_transform(),
+                        ha="center", va="center", fontsize=8, color="0.4")
         ax.set_xticks(range(1, len(names) + 1))
         ax.set_xticklabels([f"{n}\n{100 * success[n]:.0f} % ok" for n in names],
                            rotation=30, ha="right", fontsize=8)
