@@ -68,12 +68,13 @@ def compare(params: RigParams, controllers: Sequence[str], *, rigs: int = 100,
     if not controllers:
         raise InputError("--controllers must name at least one controller")
     named = [same_controller(spec) for spec in controllers]
-    twice = [spec for k, spec in enumerate(controllers) if named[k] in named[:k]]
-    if twice:                    # the outcomes are kept by spec; a controller twice is one
-        first = [controllers[named.index(same_controller(spec))] for spec in twice]
+    # each repeat with the spelling it repeats: the outcomes are kept by spec
+    twice = [(spec, controllers[named.index(key)]) for k, (spec, key)
+             in enumerate(zip(controllers, named, strict=True)) if key in named[:k]]
+    if twice:
         raise InputError("--controllers must name each controller once, got " + ", ".join(
             f"{spec!r}" + (f" (the same as {one!r})" if one != spec else " more than once")
-            for spec, one in zip(twice, first, strict=True)))
+            for spec, one in twice))
     for spec in controllers:
         build(spec, params)                      # a bad spec fails before any run
     drawn = random_rigs(params, rigs, spread_pct, seed)

@@ -100,25 +100,26 @@ def supply_energies(t: Array, x_dot: Array, duty: Array, i_a: Array | None,
     alone, on its recorded current.
     """
     check_bridge(bridge)
-    rows = len(params)
     T = float(t[1] - t[0]) if np.size(t) > 1 else 0.0
-    out = np.empty(rows)
+    out = np.empty(len(params))
     inductive = np.array([p.motor.L_a > 0.0 for p in params], dtype=bool)
-    for group in ([np.flatnonzero(~inductive)] if (~inductive).any() else []) + [
-            np.array([k]) for k in np.flatnonzero(inductive)]:
+    plain = np.flatnonzero(~inductive)
+    for group in ([plain] if plain.size else []) + [np.array([k]) for k in
+                                                     np.flatnonzero(inductive)]:
         motors = [params[int(k)].motor for k in group]
-
-        def column(name: str, motors: list[MotorParams] = motors) -> Array:
-            return np.array([getattr(mo, name) for mo in motors])[:, None]
-
-        L_a = motors[0].L_a if len(motors) == 1 else 0.0     # a group: none has one
-        K, R_a = column("K"), column("R_a")
-        omega = motor_speed_of(x_dot[group], column("tau_m"), column("r"))
-        volts = armature_voltage_of(duty[group], omega, K, column("V_max"),
-                                    column("dead_band"), bridge == "coast")
+        K, R_a = _column(motors, "K"), _column(motors, "R_a")
+        omega = motor_speed_of(x_dot[group], _column(motors, "tau_m"), _column(motors, "r"))
+        volts = armature_voltage_of(duty[group], omega, K, _column(motors, "V_max"),
+                                    _column(motors, "dead_band"), bridge == "coast")
+        # the armature's law takes one L_a: 0 for the plain group, the rig's own alone
         current, _ = armature_of(volts, omega, None if i_a is None else i_a[group], K, R_a,
-                                 L_a)
+                                 motors[0].L_a)
         power = np.ascontiguousarray(np.asarray(volts, dtype=float) *
                                      np.asarray(current, dtype=float))  # rows summed in order
         out[group] = np.sum(np.clip(power, 0.0, None), axis=1) * T
     return out
+
+
+def _column(motors: Sequence[MotorParams], name: str) -> Array:
+    """One constant of each motor, as a column to broadcast against their rows."""
+    return np.array([getattr(mo, name) for mo in motors])[:, None]

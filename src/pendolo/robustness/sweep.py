@@ -134,21 +134,20 @@ def batch_outcomes(run: BatchRun, params: Sequence[RigParams]) -> list[Outcome]:
     """The :class:`Outcome` of every rig of a batch run, in order: :func:`outcomes_of`
     over the rigs that share a record (the same samples and release), as each one's
     :meth:`~pendolo.sim.batch.BatchRun.trajectory` would give it."""
-    found: list[Outcome | None] = [None] * run.rigs
     finals = run.final_modes()
     shared: dict[tuple[int, float], list[int]] = {}
     for i in range(run.rigs):
         shared.setdefault((int(run.samples[i]), float(run.release_t[i])), []).append(i)
+    found: dict[int, Outcome] = {}
     for (n, since), rows in shared.items():
         idx = np.array(rows)
         state = run.state[idx, :n]
         i_a = state[:, :, RS.i_a] if run.inductive[idx].any() else None
-        for i, outcome in zip(rows, outcomes_of(
-                run.t[:n], state[:, :, RS.x], state[:, :, RS.x_dot], state[:, :, RS.theta],
-                run.duty[idx, :n], i_a, [finals[i] for i in rows], since,
-                [params[i] for i in rows]), strict=True):
-            found[i] = outcome
-    return [o for o in found if o is not None]
+        found.update(zip(rows, outcomes_of(
+            run.t[:n], state[:, :, RS.x], state[:, :, RS.x_dot], state[:, :, RS.theta],
+            run.duty[idx, :n], i_a, [finals[i] for i in rows], since,
+            [params[i] for i in rows]), strict=True))
+    return [found[i] for i in range(run.rigs)]
 
 
 def run_job(job: Job) -> list[Outcome]:

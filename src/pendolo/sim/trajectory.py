@@ -69,6 +69,7 @@ def steady_duties(t: Array, duty: Array, *, since: float,
     rms: Array = np.sqrt(np.mean(d**2, axis=1))
     return rms, np.count_nonzero(flips, axis=1) / span
 
+
 def wrapped_phi(theta: Array) -> Array:
     """The rod's angle from upright, wrapped to (-pi, pi] [rad], of the angle ``theta``
     from hanging (any shape)."""
@@ -176,6 +177,7 @@ def settling_times(t: Array, y: Array, band: float, *, since: float = 0.0,
     for row in np.flatnonzero(ends_inside & held):
         found[row] = round(float(entered[row] - since), 9)   # k T_s: no round-off digits
     return found
+
 
 @dataclass(frozen=True)
 class Metrics:
