@@ -17,7 +17,7 @@ from pendolo.controllers import build
 from pendolo.controllers.policy import PolicyLaw
 from pendolo.controllers.policy_file import FORMAT, PolicyFile, load_policy, policy_bytes
 from pendolo.errors import InputError
-from pendolo.gym.kernel import W_PCOUNT, W_XCOUNT
+from pendolo.gym.kernel import V_PCOUNT, V_XCOUNT
 from pendolo.gym.learn import Policies
 from pendolo.params import preset
 from pendolo.sim import simulate
@@ -50,7 +50,7 @@ def test_law_is_the_learners_policy(hidden: int) -> None:
     duties = []
     for _ in range(300):
         ours = policies.act(obs[None, :])[0]
-        x, phi = int(env._W[0, W_XCOUNT]), int(env._W[0, W_PCOUNT])
+        x, phi = int(env._work.V[0, V_XCOUNT]), int(env._work.V[0, V_PCOUNT])
         if not duties:
             assert (x, phi) == (0, 0)             # the counts' zero: the calibration
         assert law.step(x, phi) == pytest.approx(ours, rel=1e-5, abs=1e-6)

@@ -343,17 +343,22 @@ def test_turned_sines_are_libms_within_4e_16() -> None:
     assert (far.sin, far.cos) == (math.sin(1.5), math.cos(1.5))
 
 
+@pytest.mark.parametrize("rk4", ["turned", "lanes"])
 @pytest.mark.parametrize("env_id", IDS)
-def test_the_turned_rk4_reads_the_simulators_ticks(env_id: str) -> None:
-    # 10^4 steps of 64 rigs with random duties and autoresets: the environments' RK4
-    # (one libm sine and cosine per step) and the simulator's give the same observations
-    # (whole ticks, switches) and episode ends; the states (and the rewards, which read
-    # them) within 1e-9, a millionth of a tick (seen: 5e-12 at most)
+def test_the_fast_rk4s_read_the_simulators_ticks(env_id: str, rk4: str) -> None:
+    # 10^4 steps of 64 rigs with random duties and autoresets: the environments' RK4s
+    # (one libm sine and cosine per step; the SIMD lanes, with their own) and the
+    # simulator's give the same observations (whole ticks, switches) and episode ends;
+    # the states (and the rewards, which read them) within 1e-9, a millionth of a tick
+    # (seen: 5e-12 at most)
+    from pendolo.gym.kernel import RK4_LANES, RK4_SIMULATOR, RK4_TURNED
+
     n = 64
     actions = np.random.default_rng(5).uniform(-1, 1, size=(10_000, n, 1)).astype(np.float32)
     fast, exact = (gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
                    for _ in range(2))
-    exact.unwrapped._turned = False
+    fast.unwrapped._work.rk4 = {"turned": RK4_TURNED, "lanes": RK4_LANES}[rk4]
+    exact.unwrapped._work.rk4 = RK4_SIMULATOR
     fast.reset(seed=11)
     exact.reset(seed=11)
     ends = 0
@@ -364,4 +369,4 @@ def test_the_turned_rk4_reads_the_simulators_ticks(env_id: str) -> None:
         np.testing.assert_allclose(got[1], want[1], rtol=0, atol=1e-9)
         ends += int(np.sum(got[2] | got[3]))
         assert np.max(np.abs(fast.unwrapped.state - exact.unwrapped.state)) < 1e-9
-    assert ends > 50                                   # the episodes did end and reset
+    assert ends > 50                                   # the episodes did end and reset                                   # the episodes did end and reset

@@ -249,8 +249,21 @@ def test_the_cached_kernels_hash_the_sensors_module_they_compile_from() -> None:
     named = _cache_safe(batch._closed_loop, fastsensors).__name__
     assert batch.closed_loop.py_func.__name__ == named
     assert named != _cache_safe(batch._closed_loop).__name__
-    assert gym_kernel.step.py_func.__name__ == _cache_safe(gym_kernel._step, batch,
-                                                            fastsensors).__name__
+    assert gym_kernel.step.py_func.__name__ == _cache_safe(
+        gym_kernel._step, *gym_kernel._SHARED, tag="_parallel").__name__
+    assert fastsensors in gym_kernel._SHARED
+
+
+def test_a_kernel_compiled_parallel_and_serial_is_cached_under_two_names() -> None:
+    # numba's cache knows a kernel by name and argument types, not by its options: the
+    # environments' parallel and serial kernels must not load each other's code
+    from pendolo.gym import kernel as gym_kernel
+
+    for parallel, serial in ((gym_kernel.step, gym_kernel.step_serial),
+                             (gym_kernel.lanes, gym_kernel.lanes_serial)):
+        assert parallel.py_func.__name__ != serial.py_func.__name__
+        assert parallel.targetoptions.get("parallel") and not serial.targetoptions.get(
+            "parallel")
 
 
 def test_a_batch_without_telemetry_runs_the_same() -> None:

@@ -19,13 +19,26 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pendolo.errors import InputError, first_non_finite, shown
-from pendolo.gym.kernel import BALANCE, CONFIG, SWINGUP
+from pendolo.gym import kernel as _kernel
+from pendolo.gym.kernel import (
+    BALANCE,
+    CONFIG,
+    K_DELAY,
+    N_RIG_ROW,
+    N_STATE_ROWS,
+    RK4_LANES,
+    RK4_TURNED,
+    SWINGUP,
+    W_TH,
+    W_X,
+)
 from pendolo.params import RigParams, TimingParams, check_spread, preset, scaled_rig
 from pendolo.physics.rig import rig_tap
 from pendolo.sim.batch import rig_rows, sensor_rows
+from pendolo.sim.lanes import plain
 
 __all__ = ["FALL_LIMIT_DEG", "OBSERVATION", "RANDOMIZED", "RESET_OPTIONS", "REWARDS",
-           "STATE_LIMITS", "TASKS", "Rigs", "Settings", "duties", "duty_of", "given_states",
+           "STATE_LIMITS", "TASKS", "Rigs", "Settings", "Work", "duties", "duty_of", "given_states",
            "observation_bounds", "randomized", "reset_state", "settings", "settings_of",
            "start_states"]
 
@@ -182,7 +195,9 @@ class Rigs:
         self._fill([s.params])
         self.rows = np.zeros(n, dtype=np.int64)
         self.C = np.repeat(self._C, n, axis=0)
+        self.CT = np.ascontiguousarray(self.C.T)
         self.nsub = np.repeat(self._nsub, n)
+        self.nsub_max = int(self._nsub.max())
         self.h = np.repeat(self._h, n)
         self.sensors = np.repeat(self._sensors, n, axis=0)
 
@@ -191,6 +206,8 @@ class Rigs:
         self.pool = params
         self._C, self._nsub, self._h = rig_rows(params, s.T_s, h_max=s.substep)
         self._sensors = sensor_rows(params, s.T_s)
+        # the same for every pool: randomising scales F_c and L_a, never makes them 0
+        self.plain = plain(self._C)
 
     def draw_pool(self, rng: np.random.Generator) -> None:
         """A new pool of randomised rigs (nothing without domain randomisation)."""
@@ -205,10 +222,57 @@ class Rigs:
         rows = rng.integers(0, len(self.pool), size=which.size)
         self.rows[which] = rows
         self.C[which], self.nsub[which] = self._C[rows], self._nsub[rows]
+        self.CT[:, which] = self._C[rows].T
+        self.nsub_max = int(self.nsub.max())
         self.h[which], self.sensors[which] = self._h[rows], self._sensors[rows]
 
     def switch_delay_max(self) -> int:
         return int(max(self._sensors[:, -1].max(), self.sensors[:, -1].max()))
+
+
+class Work:
+    """The compiled step's own arrays for the ``n`` rigs of :class:`Rigs`, and its call.
+
+    ``S``: the work by field (``S[W_X, i]``, :mod:`pendolo.gym.kernel`: the state, the duty
+    being applied), which the lanes read; ``V``: the rest by rig (``V[i, V_K]``); ``nxt``:
+    the lanes' next states; ``hist``: the switches' delay lines. ``rk4``
+    picks the RK4 (:func:`pendolo.gym.kernel._step`): None for the fastest the rigs allow,
+    the SIMD lanes on plain rigs, else the turned one (tests/gym sets the others).
+    """
+
+    def __init__(self, rigs: Rigs) -> None:
+        n = rigs.n
+        self.S = np.zeros((N_STATE_ROWS, n))
+        self.V = np.zeros((n, N_RIG_ROW))
+        self.nxt = np.zeros((5, n))
+        self.hist = np.zeros((n, 2, rigs.switch_delay_max() + 1), dtype=np.int8)
+        self.rk4: int | None = None
+
+    def state(self) -> Array:
+        """Every rig's exact state, shape ``(n, 5)`` (a copy)."""
+        return self.S[:5].T.copy()
+
+    def place(self, i: int) -> tuple[float, float]:
+        """Rig ``i``'s ``(x, phi)`` for a drawing: the cart [m], the tilt from upright [rad]."""
+        return float(self.S[W_X, i]), float(self.S[W_TH, i]) - math.pi
+
+    def call(self, serial: bool, rigs: Rigs, T_s: float, config: Array, duty: Array,
+             reset: NDArray[np.bool_], start: Array, normals: Array, obs: Any, reward: Array,
+             terminated: NDArray[np.bool_], truncated: NDArray[np.bool_]) -> None:
+        """One step of every rig, the outputs written in place: the lanes' RK4 first when
+        it is the one (:func:`pendolo.gym.kernel._lanes`), then the rest of the sample
+        (:func:`pendolo.gym.kernel._step`); ``serial`` on one thread (one rig)."""
+        rk4 = self.rk4
+        if rk4 is None or (rk4 == RK4_LANES and not rigs.plain):
+            rk4 = RK4_LANES if rigs.plain else RK4_TURNED
+        if rk4 == RK4_LANES:
+            lanes = _kernel.lanes_serial if serial else _kernel.lanes
+            delay = bool(config[K_DELAY] != 0.0)
+            for k in range(rigs.nsub_max):
+                lanes(self.S, self.nxt, rigs.CT, rigs.nsub, k, rigs.h, delay, duty)
+        step = _kernel.step_serial if serial else _kernel.step
+        step(self.S, self.V, self.nxt, self.hist, rigs.C, rigs.nsub, rigs.h, rigs.sensors,
+             T_s, config, duty, reset, start, normals, obs, reward, terminated, truncated, rk4)
 
 
 def start_states(s: Settings, rigs: Rigs, which: NDArray[np.intp],

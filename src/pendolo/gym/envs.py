@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from pendolo.gym.core import (
     Rigs,
     Settings,
+    Work,
     duty_of,
     observation_bounds,
     randomized,
@@ -25,7 +26,6 @@ from pendolo.gym.core import (
     settings_of,
     start_states,
 )
-from pendolo.gym.kernel import N_WORK, W_TH, W_X, step_serial
 
 __all__ = ["BalanceEnv", "RigEnv", "SwingUpEnv"]
 
@@ -54,15 +54,14 @@ class RigEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                                             dtype=np.float32)
         self._rigs = Rigs(s, 1, 1)
         self._config = s.config()
-        self._W = np.zeros((1, N_WORK))
-        self._hist = np.zeros((1, 2, self._rigs.switch_delay_max() + 1), dtype=np.int8)
+        self._work = Work(self._rigs)
         self._action = np.zeros(1)
         self._normals = np.zeros((1, 2))
         self._reward = np.zeros(1)
         self._flags = np.zeros((2, 1), dtype=np.bool_)
         self._no = np.zeros(1, dtype=np.bool_)
+        self._start = np.zeros((1, 5))           # read only when a rig restarts
         self._yes = np.ones(1, dtype=np.bool_)
-        self._turned = True          # False: the simulator's RK4 (tests/gym compares)
         self._frame: Any = None
         self._started = False
 
@@ -81,7 +80,7 @@ class RigEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                  else given)
         self._started = True
         obs = self._call(self._yes, start)
-        return obs, {"state": self._W[0, :5].copy()}
+        return obs, {"state": self.state}
 
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         if not self._started:
@@ -89,22 +88,21 @@ class RigEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._action[0] = duty_of(action)
         if self.settings.noise > 0.0:
             self._normals[0] = self.np_random.standard_normal(2)
-        obs = self._call(self._no, self._W[:, :5])
+        obs = self._call(self._no, self._start)
         flags = self._flags
         return obs, float(self._reward[0]), bool(flags[0, 0]), bool(flags[1, 0]), {}
 
     def _call(self, reset: NDArray[np.bool_], start: Any) -> NDArray[np.float32]:
         rigs, flags = self._rigs, self._flags
         out = np.empty((1, 6), dtype=np.float32)
-        step_serial(self._W, self._hist, rigs.C, rigs.nsub, rigs.h, rigs.sensors, self.T_s,
-                    self._config, self._action, reset, start, self._normals, out,
-                    self._reward, flags[0], flags[1], self._turned)
+        self._work.call(True, rigs, self.T_s, self._config, self._action, reset, start,
+                        self._normals, out, self._reward, flags[0], flags[1])
         return out[0]
 
     @property
     def state(self) -> NDArray[np.float64]:
         """The rig's exact state ``[x, x_dot, theta, theta_dot, i_a]`` (a copy)."""
-        return self._W[0, :5].copy()
+        return self._work.state()[0]
 
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode is None:
@@ -115,8 +113,7 @@ class RigEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             from pendolo.viz.frame import RigFrame
 
             self._frame = RigFrame(self.settings.params)
-        w = self._W[0]
-        return self._frame.render(float(w[W_X]), float(w[W_TH]) - np.pi)
+        return self._frame.render(*self._work.place(0))
 
     def close(self) -> None:
         if self._frame is not None:

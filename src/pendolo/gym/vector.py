@@ -25,13 +25,13 @@ from pendolo.errors import InputError
 from pendolo.gym.core import (
     Rigs,
     Settings,
+    Work,
     duties,
     observation_bounds,
     reset_state,
     settings_of,
     start_states,
 )
-from pendolo.gym.kernel import N_WORK, W_TH, W_X, step
 
 __all__ = ["BalanceVectorEnv", "RigVectorEnv", "SwingUpVectorEnv"]
 
@@ -70,12 +70,10 @@ class RigVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
         self._rigs = Rigs(s, num_envs, min(POOL, num_envs))
         self._config = s.config()
         n = num_envs
-        self._W = np.zeros((n, N_WORK))
-        self._hist = np.zeros((n, 2, self._rigs.switch_delay_max() + 1), dtype=np.int8)
+        self._work = Work(self._rigs)
         self._normals = np.zeros((n, 2))
         self._start = np.zeros((n, 5))
         self._done = np.zeros(n, dtype=np.bool_)
-        self._turned = True          # False: the simulator's RK4 (tests/gym compares)
         self._frames: Any = None
         self._started = False
 
@@ -121,15 +119,14 @@ class RigVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
         reward = np.empty(n)
         terminated = np.empty(n, dtype=np.bool_)
         truncated = np.empty(n, dtype=np.bool_)
-        step(self._W, self._hist, rigs.C, rigs.nsub, rigs.h, rigs.sensors, self.T_s,
-             self._config, duty, reset, self._start, self._normals, obs, reward, terminated,
-             truncated, self._turned)
+        self._work.call(False, rigs, self.T_s, self._config, duty, reset, self._start,
+                        self._normals, obs, reward, terminated, truncated)
         return obs, reward, terminated, truncated
 
     @property
     def state(self) -> NDArray[np.float64]:
         """Every rig's exact state, shape ``(num_envs, 5)`` (a copy)."""
-        return self._W[:, :5].copy()
+        return self._work.state()
 
     def render(self) -> tuple[NDArray[np.uint8], ...] | None:
         """Every rig drawn to scale (:class:`pendolo.viz.frame.RigFrame`), one image each."""
@@ -141,9 +138,7 @@ class RigVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
 
         if self._frames is None:
             self._frames = RigFrame(self.settings.params)
-        W = self._W
-        return tuple(self._frames.render(float(W[i, W_X]), float(W[i, W_TH]) - np.pi)
-                     for i in range(self.num_envs))
+        return tuple(self._frames.render(*self._work.place(i)) for i in range(self.num_envs))
 
     def close_extras(self, **kwargs: Any) -> None:
         if self._frames is not None:

@@ -131,6 +131,14 @@ def _advance(s: Any, u: float, F: float, h: float, n: int, c: Any, T: float,
     x0, v0 = s[0], s[1]
     for _ in range(n):
         s = rk4_step_turned(s, u, F, h, c) if turned else rk4_step(s, u, F, h, c)
+    return _landed(x0, v0, s, c, T, x_stop, switch_x)
+
+
+def _landed(x0: float, v0: float, s: Any, c: Any, T: float, x_stop: float,
+            switch_x: float) -> Any:
+    """The end of :func:`_advance` once the RK4 took the rig from ``x0, v0`` to ``s``: the
+    same ``(state, finite, lo, hi, near, stop)`` (the environments' lanes step the RK4
+    apart, :mod:`pendolo.sim.lanes`)."""
     finite = True
     for v in s:
         if not np.isfinite(v):
@@ -424,8 +432,8 @@ def _closed_loop(C: Any, nsub: Any, h: Any, T: float, samples: Any, start_k: Any
 
 # ---------------------------------------------------------------- compilation
 
-_JITABLE = (swept, _end_stop, _advance, _binomial, _encoder, _switches, _pid, _law_reset,
-            _run, _lqg_step)
+_JITABLE = (swept, _end_stop, _advance, _landed, _binomial, _encoder, _switches, _pid,
+            _law_reset, _run, _lqg_step)
 """The kernel's parts, callable from compiled code (the gym environments' kernels too)."""
 
 try:
@@ -434,7 +442,7 @@ try:
 except ImportError:  # pragma: no cover - numba is a dependency
     raise ImportError("pendolo.sim.batch needs numba") from None
 
-_INLINED = (_switches, _run, _lqg_step)
+_INLINED = (_landed, _switches, _run, _lqg_step)
 """The parts numba copies into the kernel instead of calling, every sample: a call passes
 each array it takes (the law's matrices and memories, the switches' history) with its
 reference count taken and given back, which cost the closed loop a sixth of its time."""

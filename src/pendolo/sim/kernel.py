@@ -211,7 +211,7 @@ _SOURCES = (_params, _cartpole, _motor, _rig, _layout, _sensors)
 """The modules whose source the cached kernel depends on: the cores' and the layouts'."""
 
 
-def _cache_safe(fn: Any, *also: types.ModuleType) -> Any:
+def _cache_safe(fn: Any, *also: types.ModuleType, tag: str = "") -> Any:
     """A copy of ``fn`` whose name carries a hash of its source and the physics'.
 
     numba's on-disk cache only notices changes to the file that defines the compiled
@@ -220,6 +220,10 @@ def _cache_safe(fn: Any, *also: types.ModuleType) -> Any:
     every module in :data:`_SOURCES`, this one, ``fn``'s and the modules ``also`` (the
     other modules whose parts ``fn`` calls) makes an edited core, step or layout compile
     afresh instead of running a stale cached kernel.
+
+    A function compiled twice with other options (parallel and serial) needs a ``tag``
+    for each copy: the cache knows a kernel by its name and argument types, not by its
+    options, so two untagged copies would each run whichever was compiled first.
     """
     digest = hashlib.sha256()
     for part in (fn, *_PARTS):
@@ -227,7 +231,7 @@ def _cache_safe(fn: Any, *also: types.ModuleType) -> Any:
     here, home = sys.modules[__name__], sys.modules[fn.__module__]
     for module in (*_SOURCES, here, home, *also):
         digest.update(inspect.getsource(module).encode())
-    name = f"{fn.__name__}_{digest.hexdigest()[:12]}"
+    name = f"{fn.__name__}{tag}_{digest.hexdigest()[:12]}"
     copy = types.FunctionType(fn.__code__, fn.__globals__, name, fn.__defaults__)
     copy.__qualname__ = name
     return copy
