@@ -369,4 +369,4 @@ def test_the_fast_rk4s_read_the_simulators_ticks(env_id: str, rk4: str) -> None:
         np.testing.assert_allclose(got[1], want[1], rtol=0, atol=1e-9)
         ends += int(np.sum(got[2] | got[3]))
         assert np.max(np.abs(fast.unwrapped.state - exact.unwrapped.state)) < 1e-9
-    assert ends > 50                                   # the episodes did end and reset                                   # the episodes did end and reset
+    assert ends > 50                                   # the episodes did end and reset

@@ -13,7 +13,7 @@ from numba import njit
 from pendolo.params import preset
 from pendolo.physics.layout import RC, RIG_CONSTANTS, pack, pack_many
 from pendolo.sim.kernel import rk4_step
-from pendolo.sim.lanes import FIXED, lane_row, plain, rk4_lanes, sincos
+from pendolo.sim.lanes import FASTMATH, FIXED, lane_row, plain, rk4_lanes, sincos
 
 
 @njit
@@ -57,17 +57,21 @@ def test_a_lanes_row_is_the_layouts_with_the_branches_constants_zero() -> None:
 
 
 @njit
-def _steps(S, C, duty, h):
-    plain_out = np.empty_like(S)
-    lanes_out = np.empty_like(S)
+def _simulator_steps(S, C, duty, h):
+    out = np.empty_like(S)
     for i in range(S.shape[0]):
         s = (S[i, 0], S[i, 1], S[i, 2], S[i, 3], S[i, 4])
-        a = rk4_step(s, duty[i], 0.0, h[i], C[i])
-        b = rk4_lanes(s, duty[i], h[i], lane_row(C.T, i))
-        for j in range(5):
-            plain_out[i, j] = a[j]
-            lanes_out[i, j] = b[j]
-    return plain_out, lanes_out
+        out[i] = rk4_step(s, duty[i], 0.0, h[i], C[i])
+    return out
+
+
+@njit(fastmath=set(FASTMATH), error_model="numpy")           # as the environments compile it
+def _lanes_steps(S, CT, duty, h):
+    out = np.empty_like(S)
+    for i in range(S.shape[0]):
+        s = (S[i, 0], S[i, 1], S[i, 2], S[i, 3], S[i, 4])
+        out[i] = rk4_lanes(s, duty[i], h[i], lane_row(CT, i))
+    return out
 
 
 def test_a_lanes_step_is_the_simulators_to_a_few_ulp() -> None:
@@ -89,7 +93,8 @@ def test_a_lanes_step_is_the_simulators_to_a_few_ulp() -> None:
                          np.zeros(n)])
     duty = rng.uniform(-1.2, 1.2, n)
     h = rng.uniform(1e-4, 5e-3, n)
-    want, got = _steps(S, C, duty, h)
+    want = _simulator_steps(S, C, duty, h)
+    got = _lanes_steps(S, np.ascontiguousarray(C.T), duty, h)
     scale = np.maximum(np.abs(want), np.abs(S))
     assert np.all(np.abs(got - want) <= 64 * 2.0 ** -52 * scale + 1e-300)
     assert np.any(got != want)                # its own sines: not the simulator's bits

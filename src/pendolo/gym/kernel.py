@@ -40,7 +40,7 @@ from pendolo.sim.batch import (
     _switches,
 )
 from pendolo.sim.kernel import _cache_safe
-from pendolo.sim.lanes import lane_row, rk4_lanes
+from pendolo.sim.lanes import FASTMATH, lane_row, rk4_lanes
 
 __all__ = ["BALANCE", "CONFIG", "N_RIG_ROW", "N_STATE_ROWS", "RK4_LANES", "RK4_SIMULATOR",
            "RK4_TURNED", "SWINGUP", "lanes", "lanes_serial", "step", "step_serial"]
@@ -226,8 +226,9 @@ step = numba.njit(parallel=True, cache=True, error_model="numpy")(
 """The compiled :func:`_step`, parallel over the rigs."""
 step_serial = numba.njit(cache=True, error_model="numpy")(_cache_safe(_step, *_SHARED))
 """The compiled :func:`_step`, one thread: the single environment's fast path."""
-lanes = numba.njit(parallel=True, cache=True, error_model="numpy")(
+lanes = numba.njit(parallel=True, cache=True, error_model="numpy", fastmath=set(FASTMATH))(
     _cache_safe(_lanes, *_SHARED, tag="_parallel"))
 """The compiled :func:`_lanes`, parallel over the rigs."""
-lanes_serial = numba.njit(cache=True, error_model="numpy")(_cache_safe(_lanes, *_SHARED))
+lanes_serial = numba.njit(cache=True, error_model="numpy", fastmath=set(FASTMATH))(
+    _cache_safe(_lanes, *_SHARED))
 """The compiled :func:`_lanes`, one thread."""

@@ -26,7 +26,8 @@ cores, unchanged:
   ``j`` of rig ``i``), so four rigs' entries are one aligned load.
 
 A step of a lane equals :func:`pendolo.sim.kernel.rk4_step` to a few ulp (its sines
-differ from libm's in the last bit), not to the bit: it is the environments' step (their
+differ from libm's in the last bit; the kernels compile it with :data:`FASTMATH`), not to
+the bit: it is the environments' step (their
 observations are whole ticks; tests/gym holds them equal to the simulator's), never the
 simulator's, whose runs are pinned to the bit.
 """
@@ -42,10 +43,17 @@ from pendolo.physics.layout import RC
 from pendolo.sim import kernel as _kernel
 from pendolo.sim.kernel import Turn
 
-__all__ = ["FIXED", "INLINED", "inlined_copies", "lane_row", "plain", "rk4_lanes", "sincos"]
+__all__ = ["FASTMATH", "FIXED", "INLINED", "inlined_copies", "lane_row", "plain", "rk4_lanes",
+           "sincos"]
 
 FIXED = (RC.F_c, RC.L_a, RC.coast)
 """The constants a lane takes as 0.0: the ones the cores branch on."""
+
+FASTMATH = frozenset({"arcp", "contract"})
+"""The float liberties a kernel of lanes is compiled with (numba's ``fastmath``): a
+division by a rig's constant becomes one reciprocal per step and a multiplication per
+stage (``arcp``), and a product and a sum one fused multiply-add (``contract``). Nothing
+reassociates; a step moves by an ulp or two, and runs 1.5 times as fast."""
 
 
 def plain(C: Any) -> bool:
