@@ -43,5 +43,10 @@ def first_non_finite(values: object) -> float | None:
     import numpy as np
 
     flat = np.asarray(values, dtype=float).ravel()
+    # a NaN or an infinity makes the sum one too: one pass for the usual case (a sum that
+    # overflows only sends it the long way)
+    with np.errstate(over="ignore", invalid="ignore"):
+        if np.isfinite(np.add.reduce(flat)):
+            return None
     bad = flat[~np.isfinite(flat)]
     return float(bad[0]) if bad.size else None

@@ -295,6 +295,8 @@ def start_states(s: Settings, rigs: Rigs, which: NDArray[np.intp],
         out[:, 0], out[:, 2] = x, 2.0 * math.pi + phi
     if s.tap_Ns > 0.0:
         impulse = rng.uniform(-s.tap_Ns, s.tap_Ns, size=n)
+        if len(rigs.pool) == 1:                # one rig for all: no grouping by row
+            return rig_tap(out, impulse, rigs.pool[0])
         rows = rigs.rows[which]
         for row in np.unique(rows):
             mine = rows == row

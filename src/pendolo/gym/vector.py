@@ -35,6 +35,9 @@ from pendolo.gym.core import (
 
 __all__ = ["BalanceVectorEnv", "RigVectorEnv", "SwingUpVectorEnv"]
 
+SERIAL_MAX = 64
+"""Up to this many rigs a step runs on one thread: starting the threads would cost more."""
+
 POOL = 512
 """Randomised rigs drawn per seeded reset with domain randomisation (rows are taken from
 them at each autoreset)."""
@@ -119,7 +122,7 @@ class RigVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
         reward = np.empty(n)
         terminated = np.empty(n, dtype=np.bool_)
         truncated = np.empty(n, dtype=np.bool_)
-        self._work.call(False, rigs, self.T_s, self._config, duty, reset, self._start,
+        self._work.call(n <= SERIAL_MAX, rigs, self.T_s, self._config, duty, reset, self._start,
                         self._normals, obs, reward, terminated, truncated)
         return obs, reward, terminated, truncated
 
