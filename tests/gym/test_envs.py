@@ -370,3 +370,14 @@ def test_the_fast_rk4s_read_the_simulators_ticks(env_id: str, rk4: str) -> None:
         ends += int(np.sum(got[2] | got[3]))
         assert np.max(np.abs(fast.unwrapped.state - exact.unwrapped.state)) < 1e-9
     assert ends > 50                                   # the episodes did end and reset
+
+
+def test_the_starts_draw_numpys_uniform_to_the_bit() -> None:
+    # the starts' quick draw is rng.uniform(-spread, spread), bit for bit and in the
+    # same order, so that a seed gives the episodes it gave before the shortcut
+    from pendolo.gym.core import _BALANCE_SPREAD, _SWINGUP_SPREAD, _symmetric
+
+    for spread in (_BALANCE_SPREAD, _SWINGUP_SPREAD):
+        want = np.random.default_rng(9).uniform(-spread, spread, size=(333, spread.size))
+        got = _symmetric(np.random.default_rng(9), spread, 333)
+        assert got.tobytes() == want.tobytes()

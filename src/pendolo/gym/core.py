@@ -275,6 +275,17 @@ class Work:
              T_s, config, duty, reset, start, normals, obs, reward, terminated, truncated, rk4)
 
 
+_BALANCE_SPREAD = np.array([0.02, 0.05, 0.05, 0.1])     # x, x_dot, phi, phi_dot
+_SWINGUP_SPREAD = np.array([0.02, 0.02])                # x, phi
+
+
+def _symmetric(rng: np.random.Generator, spread: Array, n: int) -> Array:
+    """``rng.uniform(-spread, spread, size=(n, len(spread)))`` to the bit, at half the cost
+    (numpy's uniform is ``low + (high - low) * random()`` too; its broadcasting of the
+    bounds is what costs, every autoreset)."""
+    return -spread + (2.0 * spread) * rng.random((n, spread.size))
+
+
 def start_states(s: Settings, rigs: Rigs, which: NDArray[np.intp],
                  rng: np.random.Generator) -> Array:
     """The first state of a new episode for rigs ``which``, shape ``(len(which), 5)``.
@@ -287,11 +298,10 @@ def start_states(s: Settings, rigs: Rigs, which: NDArray[np.intp],
     n = which.size
     out = np.zeros((n, 5))
     if s.task == "balance":
-        lo = np.array([-0.02, -0.05, -0.05, -0.1])
-        x, x_d, phi, phi_d = rng.uniform(lo, -lo, size=(n, 4)).T
+        x, x_d, phi, phi_d = _symmetric(rng, _BALANCE_SPREAD, n).T
         out[:, 0], out[:, 1], out[:, 2], out[:, 3] = x, x_d, math.pi + phi, phi_d
     else:
-        x, phi = rng.uniform([-0.02, -0.02], [0.02, 0.02], size=(n, 2)).T
+        x, phi = _symmetric(rng, _SWINGUP_SPREAD, n).T
         out[:, 0], out[:, 2] = x, 2.0 * math.pi + phi
     if s.tap_Ns > 0.0:
         impulse = rng.uniform(-s.tap_Ns, s.tap_Ns, size=n)
