@@ -195,6 +195,8 @@ class Rigs:
         self._fill([s.params])
         self.rows = np.zeros(n, dtype=np.int64)
         self.C = np.repeat(self._C, n, axis=0)
+        # the same constants by field for the lanes (four rigs' entries in one load); the
+        # per-rig pass reads C's rows (one stream where CT's columns would be fourteen)
         self.CT = np.ascontiguousarray(self.C.T)
         self.nsub = np.repeat(self._nsub, n)
         self.nsub_max = int(self._nsub.max())

@@ -153,8 +153,9 @@ def _step(S: Any, V: Any, nxt: Any, hist: Any, C: Any, nsub: Any, h: Any, sensor
 
     A rig with ``reset[i]`` starts a new episode from ``start[i]`` instead of stepping:
     its encoders are zeroed there (the calibration), its switches forgotten, its reward 0.
-    The rows are indexed, never sliced, inside the loop: a slice per rig and step is
-    reference counted, and those counts cost more than the rig's physics.
+    The work is indexed, never sliced, inside the loop: a slice per rig and step is
+    reference counted, and those counts cost more than the rig's physics (the one slice,
+    ``C[i]``, is the constants' row the RK4 and the end stop read).
     """
     task = int(config[K_TASK])
     noise, state_obs = config[K_NOISE], config[K_STATE] != 0.0

@@ -22,8 +22,8 @@ cores, unchanged:
   (:func:`plain`: viscous friction only, an algebraic armature current, a braking
   bridge), which every preset and its randomisations are; other rigs take the scalar
   kernel.
-- **The state by field.** The lanes read and write the state as ``S[j, i]`` (entry
-  ``j`` of rig ``i``), so four rigs' entries are one aligned load.
+- **The state by field.** The lanes read the state, and write the next one, as
+  ``S[j, i]`` (entry ``j`` of rig ``i``), so four rigs' entries are one aligned load.
 
 A step of a lane equals :func:`pendolo.sim.kernel.rk4_step` to a few ulp (its sines
 differ from libm's in the last bit; the kernels compile it with :data:`FASTMATH`), not to
@@ -87,7 +87,9 @@ _C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.1359
 
 def sincos(x: float) -> Any:
     """The :class:`~pendolo.sim.kernel.Turn` of ``x``: its sine and cosine, without a
-    branch or a call (module docstring); within 2 ulp of libm's for ``|x| < 1e6``."""
+    branch or a call (module docstring); within 2 ulp of libm's (tested over
+    ``|x| <= 1600``, far past a rod's turns in an episode; the reduction stays exact up to
+    about 1.6e6)."""
     k = np.rint(x * _TWO_OVER_PI)
     r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
     z = r * r
