@@ -25,7 +25,8 @@ def test_learn_writes_a_policy_the_simulator_runs(tmp_path: Path,
     doc = json.loads(captured.out)
     assert doc["env"] == "pendolo/Balance-v0" and doc["generations"] >= 1
     assert doc["env_steps"] > 0 and len(doc["history"]) == doc["generations"]
-    assert captured.err.startswith("learn: generation 1")            # concise progress
+    lines = captured.err.splitlines()                                # concise progress
+    assert lines[0].startswith("learn: compiling") and lines[1].startswith("learn: generation 1")
     policy = load_policy(out)
     assert policy.learning["seed"] == 1 and len(policy.layers) == 1
     assert policy.layers[0][0][0][4:] == [0.0, 0.0]                 # the switches unused
@@ -36,12 +37,15 @@ def test_learn_writes_a_policy_the_simulator_runs(tmp_path: Path,
 
 
 def test_learning_is_seeded() -> None:
-    a = learn(budget_s=60.0, generations=2, seed=3, population=6, elite=2, starts=2,
+    # The generations end the runs, never the budget: the first run on a machine compiles
+    # the environment's kernel, and a shorter budget would then end it after fewer of them.
+    a = learn(budget_s=1e6, generations=2, seed=3, population=6, elite=2, starts=2,
               progress=False)
-    b = learn(budget_s=60.0, generations=2, seed=3, population=6, elite=2, starts=2,
+    b = learn(budget_s=1e6, generations=2, seed=3, population=6, elite=2, starts=2,
               progress=False)
-    c = learn(budget_s=60.0, generations=2, seed=4, population=6, elite=2, starts=2,
+    c = learn(budget_s=1e6, generations=2, seed=4, population=6, elite=2, starts=2,
               progress=False)
+    assert a.generations == b.generations == c.generations == 2
     assert a.policy.layers == b.policy.layers and a.history == b.history
     assert a.policy.layers != c.policy.layers
     assert a.generations == 2 and a.episodes == 2 * 6 * 2

@@ -5,7 +5,6 @@ RuntimeWarning on the way fails it as surely as a traceback would.
 """
 
 import math
-import time
 import warnings
 from dataclasses import replace
 
@@ -286,12 +285,15 @@ def test_fitting_everything_stays_valid_and_says_what_is_undetermined():
     assert all(math.isfinite(v) for v in corr.values())
 
 
-def test_stiff_starting_values_are_refused_before_the_fit():
+def never(*args, **kwargs):
+    raise AssertionError("simulated a rig that should have been refused first")
+
+
+def test_stiff_starting_values_are_refused_before_the_fit(monkeypatch):
     stiff = replace(THESIS, cartpole=CartPoleParams(M=0.01), motor=STIFF_MOTOR)
     log = read_rig_log(rig_demo_log(THESIS).table())
-    start = time.perf_counter()
-    msg = refusal(fit_rig, log, stiff)
-    assert msg.startswith("the rig is too stiff") and time.perf_counter() - start < 1.0
+    monkeypatch.setattr("pendolo.identify.rig.simulate_log", never)
+    assert refusal(fit_rig, log, stiff).startswith("the rig is too stiff")
 
 
 def test_a_log_too_long_to_simulate_is_refused_up_front():
@@ -312,11 +314,10 @@ def test_a_search_that_reaches_a_stiff_rig_says_the_fit_failed():
                           "0.001 Ohm, a rig that needs RK4 steps of 1e-08 s")
 
 
-def test_demo_rig_log_refuses_a_stiff_rig_before_simulating():
+def test_demo_rig_log_refuses_a_stiff_rig_before_simulating(monkeypatch):
     stiff = replace(THESIS, motor=STIFF_MOTOR)
-    start = time.perf_counter()
+    monkeypatch.setattr("pendolo.identify.demo.integrate_rig", never)
     assert refusal(rig_demo_log, stiff).startswith("the rig is too stiff")
-    assert time.perf_counter() - start < 1.0
 
 
 # ------------------------------------------------------------------ estimates

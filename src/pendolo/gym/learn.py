@@ -168,19 +168,21 @@ class LearnResult:
                 "history": self.history}
 
 
-def _progress(enabled: bool, budget_s: float) -> Callable[[float, str], None]:
-    """A line on stderr: rewritten in place on a terminal, else one per tenth of the budget."""
+def _progress(enabled: bool, budget_s: float) -> Callable[[float | None, str], None]:
+    """A line on stderr: rewritten in place on a terminal, else one per tenth of the budget
+    (``elapsed`` None: a line before the clock starts, always shown)."""
     tty = sys.stderr.isatty()
     next_line = [0.0]
 
-    def say(elapsed: float, text: str) -> None:
+    def say(elapsed: float | None, text: str) -> None:
         if not enabled:
             return
         if tty:
             print(f"\rlearn: {text:<78}", end="", file=sys.stderr, flush=True)
-        elif elapsed >= next_line[0]:
+        elif elapsed is None or elapsed >= next_line[0]:
             print(f"learn: {text}", file=sys.stderr, flush=True)
-            next_line[0] = elapsed + budget_s / 10.0
+            if elapsed is not None:
+                next_line[0] = elapsed + budget_s / 10.0
     return say
 
 
@@ -200,6 +202,15 @@ def _episodes(envs: Any, policies: Policies, owner: NDArray[np.intp], starts: Ar
     return total, steps
 
 
+def _compile(envs: Any, n: int) -> None:
+    """One step from rest, so the kernel compiles (or loads from numba's disk cache) before
+    the budget's clock starts: a cold compile takes longer than a short budget. The learner's
+    environment neither randomises nor adds noise, so this draws nothing from its generator,
+    and every episode starts from a reset with given states."""
+    envs.reset(options={"state": np.zeros((n, 5))})
+    envs.step(np.zeros((n, 1)))
+
+
 def learn(env_id: str = "pendolo/Balance-v0", *, budget_s: float = 180.0, seed: int = 0,
           population: int = 48, elite: int = 8, starts: int = 8, hidden: int | None = None,
           generations: int | None = None, progress: bool | None = None,
@@ -211,7 +222,8 @@ def learn(env_id: str = "pendolo/Balance-v0", *, budget_s: float = 180.0, seed: 
     env_id : str
         One of :data:`ENVS`.
     budget_s : float
-        Wall time for the generations [s] (the last one started in it ends).
+        Wall time for the generations [s] (the last one started in it ends); compiling
+        the environment's kernel first is not counted.
     seed : int
         Seeds the Gaussian draws and the starting states.
     population, elite, starts : int
@@ -253,6 +265,8 @@ def learn(env_id: str = "pendolo/Balance-v0", *, budget_s: float = 180.0, seed: 
     history: list[dict[str, float]] = []
     full = base.settings.max_steps * (REWARDS[base.settings.task] | setup["reward"])["alive"]
     level = 0.0
+    say(None, "compiling the environment (a minute or two, once per machine)")
+    _compile(envs, n)
     t0 = time.perf_counter()
     env_steps = done = 0
     while (time.perf_counter() - t0 < budget_s or done == 0) and (
