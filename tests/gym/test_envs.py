@@ -381,3 +381,20 @@ def test_the_starts_draw_numpys_uniform_to_the_bit() -> None:
         want = np.random.default_rng(9).uniform(-spread, spread, size=(333, spread.size))
         got = _symmetric(np.random.default_rng(9), spread, 333)
         assert got.tobytes() == want.tobytes()
+
+
+@pytest.mark.parametrize("n", [1, 64, 1000, 16384])
+def test_the_work_rows_start_apart_modulo_4_kib(n: int) -> None:
+    # a row of n doubles is a multiple of 4 KiB for n a multiple of 512: every row's entry
+    # i would then share its low twelve address bits with every other row's (4K aliasing)
+    from pendolo.gym.core import Rigs, Work, padded
+    assert padded(n) >= n
+    env = gym.make_vec("pendolo/Balance-v0", num_envs=n, vectorization_mode="vector_entry_point")
+    work: Work = env.unwrapped._work
+    rigs: Rigs = env.unwrapped._rigs
+    assert work.S.flags.c_contiguous and work.nxt.flags.c_contiguous
+    starts = [row.ctypes.data % 4096 for row in (*work.S, *work.nxt)]
+    gaps = np.diff(np.sort(starts + [starts[0] + 4096]))
+    assert gaps.min() >= 64                                  # a cache line apart at least
+    env.reset(seed=1)
+    assert env.unwrapped.state.shape == (n, 5) and rigs.n == n

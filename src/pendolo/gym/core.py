@@ -39,7 +39,7 @@ from pendolo.sim.lanes import plain
 
 __all__ = ["FALL_LIMIT_DEG", "OBSERVATION", "RANDOMIZED", "RESET_OPTIONS", "REWARDS",
            "STATE_LIMITS", "TASKS", "Rigs", "Settings", "Work", "duties", "duty_of", "given_states",
-           "observation_bounds", "randomized", "reset_state", "settings", "settings_of",
+           "observation_bounds", "padded", "randomized", "reset_state", "settings", "settings_of",
            "start_states"]
 
 Array = NDArray[np.float64]
@@ -232,6 +232,15 @@ class Rigs:
         return int(max(self._sensors[:, -1].max(), self.sensors[:, -1].max()))
 
 
+def padded(n: int) -> int:
+    """Row length for ``n`` rigs' fields stored by field: at least ``n``, and rows that
+    start 320 bytes apart modulo 4 KiB. With rows a multiple of 4 KiB long, row ``j``'s
+    entry ``i`` shares its low twelve address bits with every other row's, and a load
+    that follows a store to such an address waits for the store ("4K aliasing"): a pass
+    reading and writing a dozen fields per rig ran six times slower."""
+    return -(-n // 512) * 512 + 40
+
+
 class Work:
     """The compiled step's own arrays for the ``n`` rigs of :class:`Rigs`, and its call.
 
@@ -244,15 +253,15 @@ class Work:
 
     def __init__(self, rigs: Rigs) -> None:
         n = rigs.n
-        self.S = np.zeros((N_STATE_ROWS, n))
+        rows = np.zeros((N_STATE_ROWS + 5, padded(n)))
+        self.S, self.nxt = rows[:N_STATE_ROWS], rows[N_STATE_ROWS:]
         self.V = np.zeros((n, N_RIG_ROW))
-        self.nxt = np.zeros((5, n))
         self.hist = np.zeros((n, 2, rigs.switch_delay_max() + 1), dtype=np.int8)
         self.rk4: int | None = None
 
     def state(self) -> Array:
         """Every rig's exact state, shape ``(n, 5)`` (a copy)."""
-        return self.S[:5].T.copy()
+        return self.S[:5, :self.V.shape[0]].T.copy()
 
     def place(self, i: int) -> tuple[float, float]:
         """Rig ``i``'s ``(x, phi)`` for a drawing: the cart [m], the tilt from upright [rad]."""

@@ -131,14 +131,17 @@ def _advance(s: Any, u: float, F: float, h: float, n: int, c: Any, T: float,
     x0, v0 = s[0], s[1]
     for _ in range(n):
         s = rk4_step_turned(s, u, F, h, c) if turned else rk4_step(s, u, F, h, c)
-    return _landed(x0, v0, s, c, T, x_stop, switch_x)
+    finite, lo, hi, near = _landed(x0, v0, s, T, switch_x)
+    stop = 0
+    if abs(s[0]) >= x_stop:
+        s, stop = _stopped(s, c[None, :], 0, x_stop)
+    return s, finite, lo, hi, near, stop
 
 
-def _landed(x0: float, v0: float, s: Any, c: Any, T: float, x_stop: float,
-            switch_x: float) -> Any:
-    """The end of :func:`_advance` once the RK4 took the rig from ``x0, v0`` to ``s``: the
-    same ``(state, finite, lo, hi, near, stop)`` (the environments' lanes step the RK4
-    apart, :mod:`pendolo.sim.lanes`)."""
+def _landed(x0: float, v0: float, s: Any, T: float, switch_x: float) -> Any:
+    """Where the RK4 took the rig, from ``x0, v0`` to ``s``: ``(finite, lo, hi, near)``
+    of :func:`_advance` (the environments' lanes step the RK4 apart,
+    :mod:`pendolo.sim.lanes`, and read the end stops' constants only at a stop)."""
     finite = True
     for v in s:
         if not np.isfinite(v):
@@ -148,12 +151,17 @@ def _landed(x0: float, v0: float, s: Any, c: Any, T: float, x_stop: float,
     near = max(abs(x0), abs(x1)) + HERMITE_BULGE * T * (abs(v0) + abs(v1)) >= switch_x
     if near:
         lo, hi = swept(x0, v0, x1, v1, T)
-    stop = 0
-    if abs(x1) >= x_stop:
-        s, hit = _end_stop(s, c, x_stop)
-        if hit:
-            stop = -1 if x1 < 0.0 else 1
-    return s, finite, lo, hi, near, stop
+    return finite, lo, hi, near
+
+
+def _stopped(s: Any, C: Any, i: int, x_stop: float) -> Any:
+    """The end stops on rig ``i``'s state at or beyond one (``|x| >= x_stop``; ``C[i]`` its
+    constants): ``(state, stop)``, ``stop`` -1/0/+1 for a hit on the left/none/right. The
+    row is taken here, not by the caller: a slice in the caller's loop, even in a branch
+    taken at a stop only, costs the environments' pass a fifth of its time."""
+    x1 = s[0]
+    s, hit = _end_stop(s, C[i], x_stop)
+    return s, (-1 if x1 < 0.0 else 1) if hit else 0
 
 
 def _binomial(n: int, p: float, u: float) -> int:
@@ -432,7 +440,7 @@ def _closed_loop(C: Any, nsub: Any, h: Any, T: float, samples: Any, start_k: Any
 
 # ---------------------------------------------------------------- compilation
 
-_JITABLE = (swept, _end_stop, _advance, _landed, _binomial, _encoder, _switches, _pid,
+_JITABLE = (swept, _end_stop, _advance, _landed, _stopped, _binomial, _encoder, _switches, _pid,
             _law_reset, _run, _lqg_step)
 """The kernel's parts, callable from compiled code (the gym environments' kernels too)."""
 
