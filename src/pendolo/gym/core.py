@@ -246,7 +246,8 @@ class Work:
 
     ``S``: the work by field (``S[W_X, i]``, :mod:`pendolo.gym.kernel`: the state, the duty
     being applied), which the lanes read; ``V``: the rest by rig (``V[i, V_K]``); ``nxt``:
-    the lanes' next states; ``hist``: the switches' delay lines. ``rk4``
+    the lanes' next states (``S`` and ``nxt`` are rows of one array, each :func:`padded`
+    beyond the ``n`` rigs); ``hist``: the switches' delay lines. ``rk4``
     picks the RK4 (:func:`pendolo.gym.kernel._step`): None for the fastest the rigs allow,
     the SIMD lanes on plain rigs, else the turned one (tests/gym sets the others).
     """
