@@ -14,10 +14,15 @@ from .cases import Case, case
 SEND = ("rig", "send", "--port")
 
 
-def _policy(hidden: int) -> bytes:
-    """A policy file for the thesis' rig with ``hidden`` units (zero weights)."""
+def _policy(hidden: int, depth: int = 1) -> bytes:
+    """A policy file for the thesis' rig with ``depth`` hidden layers of ``hidden`` units
+    (zero weights)."""
     s = preset().sensors
-    layers = [([[0.0] * 6] * hidden, [0.0] * hidden), ([[0.0] * hidden], [0.0])]
+    layers, width = [], 6
+    for _ in range(depth):
+        layers.append(([[0.0] * width] * hidden, [0.0] * hidden))
+        width = hidden
+    layers.append(([[0.0] * width], [0.0]))
     return policy_bytes(PolicyFile(env="pendolo/Balance-v0", T_s=0.005,
                                    m_per_tick=1.0 / s.ticks_per_m,
                                    rad_per_tick=1.0 / s.ticks_per_rad, scale=[1.0] * 6,
@@ -47,11 +52,11 @@ CASES: list[Case] = [
     case("rig", "set", "--port", "/nonexistent", "--controller", "swing",
          expect="--controller: controller spec 'swing': unknown law 'swing'"),
     case("rig", "set", "--port", "/nonexistent", "--controller", "policy:big.npz",
-         files={"big.npz": _policy(200)},     # 15 + 2 + 200 x 7 + 201 floats
-         expect="--controller policy:big.npz: the policy law takes 1618 floats and the "
+         files={"big.npz": _policy(64, 2)},   # 15 + 3 + 64 x 7 + 64 x 65 + 65 floats
+         expect="--controller policy:big.npz: the policy law takes 4691 floats and the "
                 "board stages at most 1024: make it smaller"),
-    case("rig", "virtual", "--controller", "policy:big.npz", files={"big.npz": _policy(200)},
-         expect="the policy law takes 1618 floats and the board stages at most 1024"),
+    case("rig", "virtual", "--controller", "policy:big.npz", files={"big.npz": _policy(64, 2)},
+         expect="the policy law takes 4691 floats and the board stages at most 1024"),
     case("rig", "set", "--port", "/nonexistent", "--controller", "policy:ok.npz",
          files={"ok.npz": _policy(16)}, expect="--port '/nonexistent': no such port"),
     case("rig", "set", "--port", "/nonexistent", "--rate", "70000",

@@ -26,7 +26,8 @@ def test_learn_writes_a_policy_the_simulator_runs(tmp_path: Path,
     assert doc["env"] == "pendolo/Balance-v0" and doc["generations"] >= 1
     assert doc["env_steps"] > 0 and len(doc["history"]) == doc["generations"]
     lines = captured.err.splitlines()                                # concise progress
-    assert lines[0].startswith("learn: compiling") and lines[1].startswith("learn: generation 1")
+    assert lines[0].startswith("learn: preparing the environment")
+    assert lines[1].startswith("learn: generation 1")
     policy = load_policy(out)
     assert policy.learning["seed"] == 1 and len(policy.layers) == 1
     assert policy.layers[0][0][0][4:] == [0.0, 0.0]                 # the switches unused

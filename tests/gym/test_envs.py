@@ -55,6 +55,23 @@ def test_same_seed_same_actions_same_observations(env_id: str) -> None:
     assert first.shape != other.shape or not np.array_equal(first, other)
 
 
+@pytest.mark.parametrize("env_id", IDS)
+def test_a_reset_with_the_same_seed_repeats_the_episode(env_id: str) -> None:
+    # the same environment, not a new one: nothing of the last episode (its last step's
+    # encoder noise) may reach the next one's first reading
+    options = {"noise": 3.0, "randomize": 0.2, "tap_Ns": 0.5}
+    actions = np.random.default_rng(2).uniform(-1, 1, size=(300, 1)).astype(np.float32)
+    env = gym.make(env_id, **options)
+    first = _rollout(env, 7, actions)
+    np.testing.assert_array_equal(_rollout(env, 7, actions), first)
+    vec = gym.make_vec(env_id, num_envs=8, vectorization_mode="vector_entry_point", **options)
+    runs = []
+    for _ in range(2):
+        obs, _ = vec.reset(seed=1)
+        runs.append([obs] + [vec.step(np.repeat(a[None], 8, axis=0))[0] for a in actions])
+    np.testing.assert_array_equal(np.array(runs[0]), np.array(runs[1]))
+
+
 def test_the_observation_is_what_the_board_reads() -> None:
     env = gym.make("pendolo/Balance-v0").unwrapped
     p = preset()
@@ -157,6 +174,16 @@ def test_reward_counts_the_duty_and_its_changes() -> None:
     assert still == pytest.approx(w["alive"])
     assert still - pushed == pytest.approx(w["duty"] * 0.25 + w["duty_change"] * 0.25,
                                            rel=1e-3)
+
+
+def test_the_balance_reward_takes_the_tilt_within_a_turn() -> None:
+    # a rod a whole turn on from upright is upright: its reward is an upright rod's (the
+    # board's count reads the turns, so the episode ends as a fall, with that reward)
+    env = gym.make("pendolo/Balance-v0").unwrapped
+    for turns in (0, 1, -3):
+        env.reset(seed=0, options={"state": [0.0, 0.0, math.pi * (1 + 2 * turns), 0.0, 0.0]})
+        _, reward, terminated, *_ = env.step(np.zeros(1, dtype=np.float32))
+        assert reward == pytest.approx(1.0, abs=1e-6) and terminated == (turns != 0)
 
 
 def test_delay_applies_each_duty_one_sample_late() -> None:
@@ -286,14 +313,35 @@ def test_bad_options_are_one_line_errors() -> None:
     env.reset(seed=0)
     with pytest.raises(InputError, match="action must be finite duties in \\[-1, 1\\], got nan"):
         env.step(np.array([np.nan], dtype=np.float32))
-    with pytest.raises(InputError, match=r"action must be 1 duty .* shape \(1,\), got shape "
-                                         r"\(3,\)"):
+    with pytest.raises(InputError, match=r"action must be 1 duty .* shape \(1,\) or \(\), got "
+                                         r"shape \(3,\)"):
         env.step(np.zeros(3, dtype=np.float32))
+    for action in ([[0.1]], None, ["a"], [1 + 1j], [True]):   # a shape or kind not a duty's
+        with pytest.raises(InputError, match=r"action must be 1 duty in \[-1, 1\] per rig"):
+            env.step(action)
     envs = gym.make_vec("pendolo/Balance-v0", num_envs=2, vectorization_mode="vector_entry_point")
     envs.reset(seed=0)
     with pytest.raises(InputError, match="got inf"):
         envs.step(np.array([[0.1], [np.inf]], dtype=np.float32))
+    with pytest.raises(InputError, match=r"shape \(2, 1\) or \(2,\), got shape \(1, 2\)"):
+        envs.step(np.zeros((1, 2)))
+    # states: the shape given, signed values, and which rig
+    for state in (np.zeros(10), np.zeros((5, 2)), np.zeros((2, 5, 1))):
+        with pytest.raises(InputError, match=r"options\['state'\] must be 2 rig state\(s\) .* "
+                                             r"shape \(2, 5\), got shape"):
+            envs.reset(options={"state": state})
+    with pytest.raises(InputError, match=r"x_dot must be within \+-20 m/s, got -21\.0 \(rig 1\)"):
+        envs.reset(options={"state": [[0.0, 0.0, np.pi, 0.0, 0.0], [0.0, -21.0, np.pi, 0.0, 0.0]]})
+    with pytest.raises(InputError, match=r"must be 2 rig state\(s\) of 5 real numbers"):
+        envs.reset(options={"state": np.full((2, 5), 0.01 + 5j)})
     envs.close()
+    # reward weights the task has no use for, and a reward that is no weights
+    with pytest.raises(InputError, match="reward has no weight 'phi' for the swingup task"):
+        gym.make("pendolo/SwingUp-v0", reward={"phi": 1.0})
+    with pytest.raises(InputError, match="reward has no weight 'rail' for the balance task"):
+        gym.make("pendolo/Balance-v0", reward={"rail": 5.0})
+    with pytest.raises(InputError, match=r"reward must be a dict of weights .* got 'x'"):
+        gym.make("pendolo/Balance-v0", reward="x")
     # a rig at the edge of a range: the randomised ones would leave it, refused at once
     heavy = replace(preset(), cartpole=replace(preset().cartpole, M=50.0))
     for make in (lambda: gym.make("pendolo/Balance-v0", params=heavy, randomize=0.1),

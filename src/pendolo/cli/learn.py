@@ -22,7 +22,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"the environment: {' or '.join(ENVS)} (default {ENVS[0]})")
     parser.add_argument("--budget-s", type=float, default=180.0, metavar="S",
                         help="wall time of the learning [s], > 0 and at most 86400 "
-                             "(default 180)")
+                             "(default 180); a generation started within it is finished, "
+                             "so it runs at least one and can end a generation's time late; "
+                             "compiling the environment first is not counted")
     parser.add_argument("--seed", type=int, default=0, metavar="N",
                         help="seed of the search and the episodes, 0 <= N < 2**32 (default 0)")
     parser.add_argument("--hidden", type=int, default=None, metavar="H",

@@ -38,12 +38,23 @@ from pendolo.errors import InputError, first_non_finite
 if TYPE_CHECKING:
     from pendolo.params import RigParams
 
-__all__ = ["FORMAT", "PolicyFile", "build_policy", "load_policy", "policy_bytes"]
+__all__ = ["ENVS", "FORMAT", "NUMBER_MAX", "TAU_MAX", "UNITS_MAX", "PolicyFile", "build_policy",
+           "load_policy", "policy_bytes"]
 
 FORMAT = "pendolo-policy-1"
 """The ``format`` entry of a policy file."""
 SWING_UP_ENVS = ("pendolo/SwingUp-v0",)
 """Environments whose policies start with the rod hanging (never "fallen")."""
+ENVS = ("pendolo/Balance-v0", *SWING_UP_ENVS)
+"""The environments a policy can have been learnt on (its ``env``)."""
+NUMBER_MAX = 1e6
+"""The largest ``|value|`` of a weight, a bias or an input's scale. The inputs are a few
+units once scaled (a learnt weight is of order 1 to 10), and with this bound no product
+or sum the law forms can overflow, so its duty is always a number."""
+UNITS_MAX = 64
+"""The most units of a hidden layer (as ``pendolo learn --hidden`` allows)."""
+TAU_MAX = 1.0
+"""The slowest low-pass [s]: a duty filtered over more than a second holds no rod."""
 _SCALARS = ("T_s", "m_per_tick", "rad_per_tick", "duty_limit")
 _REQUIRED = ("format", "env", *_SCALARS, "scale", "tau_f", "W0", "b0")
 
@@ -89,8 +100,10 @@ def _text(where: str, key: str, value: np.ndarray) -> str:
     return str(value)
 
 
-def _floats(where: str, key: str, value: np.ndarray, shape: tuple[int | None, ...]) -> Any:
-    """``value`` as nested lists of finite floats of ``shape`` (None: any length)."""
+def _floats(where: str, key: str, value: np.ndarray, shape: tuple[int | None, ...],
+            limit: float | None = None) -> Any:
+    """``value`` as nested lists of finite floats of ``shape`` (None: any length), each
+    within ``+-limit`` when given."""
     ok = value.dtype.kind in "fiu" and value.ndim == len(shape) and all(
         want is None or got == want for got, want in zip(value.shape, shape, strict=True))
     if not ok:
@@ -101,6 +114,9 @@ def _floats(where: str, key: str, value: np.ndarray, shape: tuple[int | None, ..
     bad = first_non_finite(data)
     if bad is not None:
         raise InputError(f"{where}: key {key!r} must be finite, got {bad!r}")
+    if limit is not None and data.size and np.max(np.abs(data)) > limit:
+        worst = float(data.flat[int(np.argmax(np.abs(data)))])
+        raise InputError(f"{where}: key {key!r} must be within +-{limit:g}, got {worst!r}")
     return data.tolist()
 
 
@@ -112,16 +128,24 @@ def _layers(where: str, arrays: dict[str, np.ndarray]) -> list[tuple[Any, Any]]:
         for key in (f"W{k}", f"b{k}"):
             if key not in arrays:
                 raise InputError(f"{where}: missing key {key!r}: layer {k} needs W{k} and b{k}")
-        W = _floats(where, f"W{k}", arrays[f"W{k}"], (None, width))
-        b = _floats(where, f"b{k}", arrays[f"b{k}"], (len(W),))
+        W = _floats(where, f"W{k}", arrays[f"W{k}"], (None, width), NUMBER_MAX)
+        b = _floats(where, f"b{k}", arrays[f"b{k}"], (len(W),), NUMBER_MAX)
         if not W:
             raise InputError(f"{where}: key 'W{k}' must have at least one row, got none")
         layers.append((W, b))
         width = len(b)
         k += 1
+        if width > UNITS_MAX:
+            raise InputError(f"{where}: key 'W{k - 1}' must have at most {UNITS_MAX} rows "
+                             f"(units), got {width}")
     if width != 1:
         raise InputError(f"{where}: key 'W{k - 1}' must have 1 row (the duty) in the last "
                          f"layer, got {width}")
+    after = sorted(key for key in arrays if key[:1] in "Wb" and key[1:].isdigit()
+                   and int(key[1:]) >= k)
+    if after:
+        raise InputError(f"{where}: key {after[0]!r} follows no layer {k} (W{k}, b{k}): the "
+                         f"layers are W0, b0, W1, b1, ... without a gap")
     return layers
 
 
@@ -153,6 +177,8 @@ def policy_from_arrays(where: str, arrays: dict[str, np.ndarray]) -> PolicyFile:
         raise InputError(f"{where}: key 'format' must be {FORMAT!r}, got "
                          f"{str(arrays['format'])!r}")
     env = _text(where, "env", arrays["env"])
+    if env not in ENVS:
+        raise InputError(f"{where}: key 'env' must be one of {', '.join(ENVS)}, got {env!r}")
     scalars = {key: _floats(where, key, arrays[key], ()) for key in _SCALARS}
     for key in ("T_s", "m_per_tick", "rad_per_tick"):
         if not scalars[key] > 0.0:
@@ -161,8 +187,10 @@ def policy_from_arrays(where: str, arrays: dict[str, np.ndarray]) -> PolicyFile:
         raise InputError(f"{where}: key 'duty_limit' must be in (0, 1], got "
                          f"{scalars['duty_limit']!r}")
     tau_f = _floats(where, "tau_f", arrays["tau_f"], (3,))
-    if min(tau_f) < 0.0:
-        raise InputError(f"{where}: key 'tau_f' must be >= 0 s, got {min(tau_f)!r}")
+    if not all(0.0 <= tau <= TAU_MAX for tau in tau_f):
+        worst = min(tau_f) if min(tau_f) < 0.0 else max(tau_f)
+        raise InputError(f"{where}: key 'tau_f' must be between 0 and {TAU_MAX:g} s, got "
+                         f"{worst!r}")
     learning: dict[str, Any] = {}
     if "learning" in arrays:
         try:
@@ -171,7 +199,8 @@ def policy_from_arrays(where: str, arrays: dict[str, np.ndarray]) -> PolicyFile:
             raise InputError(f"{where}: key 'learning' must be JSON text: {exc}") from None
     return PolicyFile(env=env, T_s=scalars["T_s"], m_per_tick=scalars["m_per_tick"],
                       rad_per_tick=scalars["rad_per_tick"],
-                      scale=_floats(where, "scale", arrays["scale"], (N_INPUTS,)),
+                      scale=_floats(where, "scale", arrays["scale"], (N_INPUTS,),
+                                    NUMBER_MAX),
                       tau_f=tau_f, duty_limit=scalars["duty_limit"],
                       layers=_layers(where, arrays), learning=learning)
 

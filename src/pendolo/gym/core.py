@@ -11,7 +11,7 @@ are the task's: near upright for balancing, hanging at rest for the swing-up.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -53,14 +53,13 @@ RANDOMIZED = {"cartpole": ("M", "m", "L", "I", "b", "eta", "F_c"),
               "motor": ("K", "R_a", "L_a", "J_m", "beta", "V_max")}
 """The parameters domain randomisation moves, each by its own factor."""
 REWARDS: dict[str, dict[str, float]] = {
-    "balance": {"alive": 1.0, "phi": 10.0, "x": 10.0, "duty": 0.01, "duty_change": 1.0,
-                "rail": 0.0},
-    "swingup": {"alive": 1.0, "phi": 0.0, "x": 1.0, "duty": 0.01, "duty_change": 0.1,
-                "rail": 100.0},
+    "balance": {"alive": 1.0, "phi": 10.0, "x": 10.0, "duty": 0.01, "duty_change": 1.0},
+    "swingup": {"alive": 1.0, "x": 1.0, "duty": 0.01, "duty_change": 0.1, "rail": 100.0},
 }
-"""The reward's weights by task (docs/learning.md): per step ``alive`` (balance) or
-``alive (1 + cos phi) / 2`` (swing-up), less ``phi phi^2 + x x^2 + duty u^2 +
-duty_change (u - u_prev)^2`` [SI], less ``rail`` once when the swing-up hits the rail."""
+"""The reward's weights by task, the only ones it takes (docs/learning.md): per step
+``alive`` (balance) or ``alive (1 + cos phi) / 2`` (swing-up), less ``phi phi^2`` (balance;
+``phi`` the tilt from upright, within +-pi), less ``x x^2 + duty u^2 + duty_change
+(u - u_prev)^2`` [SI], less ``rail`` once when the swing-up hits the rail."""
 
 
 def _number(name: str, value: Any, lo: float, hi: float, unit: str = "") -> float:
@@ -100,7 +99,7 @@ class Settings:
 
     def config(self) -> Array:
         """The kernel's settings row (:data:`pendolo.gym.kernel.CONFIG`)."""
-        weights = REWARDS[self.task] | self.reward
+        weights = {"phi": 0.0, "rail": 0.0} | REWARDS[self.task] | self.reward
         fall = self.fall_limit_deg * self.params.sensors.ticks_per_rev / 360.0
         values = {"task": TASKS[self.task], "noise": self.noise, "delay": float(self.delay),
                   "fall_ticks": fall, "max_steps": self.max_steps,
@@ -116,7 +115,7 @@ def settings_of(task: str, options: dict[str, Any]) -> Settings:
     unknown = sorted(set(options) - set(known))
     if unknown:
         raise InputError(f"unknown option {', '.join(map(repr, unknown))}; the environments "
-                         f"take {', '.join(known)} (docs/learning.md)")
+                         f"take render_mode, {', '.join(known)} (docs/learning.md)")
     return settings(task, **options)
 
 
@@ -142,11 +141,14 @@ def settings(task: str, *, params: RigParams | None = None, T_s: float | None = 
     if task == "swingup" and fall_limit_deg != FALL_LIMIT_DEG:
         raise InputError(f"fall_limit_deg applies to the balance task only (a swing-up's rod "
                          f"turns freely), got {fall_limit_deg!r}")
+    if reward is not None and not isinstance(reward, Mapping):
+        raise InputError(f"reward must be a dict of weights ({', '.join(REWARDS[task])}), "
+                         f"got {shown(reward)}")
     weights = dict(reward or {})
     for key, value in weights.items():
         if key not in REWARDS[task]:
-            raise InputError(f"reward has no weight {key!r}; expected one of "
-                             f"{', '.join(REWARDS[task])}")
+            raise InputError(f"reward has no weight {key!r} for the {task} task; expected one "
+                             f"of {', '.join(REWARDS[task])}")
         weights[key] = _number(f"reward[{key!r}]", value, 0.0, 1e6)
     spread = _number("randomize", randomize, 0.0, 0.5)
     if spread > 0.0:                         # every randomised rig stays within the ranges
@@ -350,45 +352,68 @@ def reset_state(options: dict[str, Any] | None, n: int, s: Settings) -> Array | 
     return None if given is None else given_states(given, n, s)
 
 
-def given_states(value: Any, n: int, s: Settings) -> Array:
-    """A reset's ``options["state"]``: ``n`` rig states, shape ``(n, 5)``, each with the
-    cart between its end stops and the rest within :data:`STATE_LIMITS`."""
+def _reals(value: Any, what: str, rule: str) -> NDArray[np.float64]:
+    """``value`` as an array of floats when it holds real numbers (integers or floats, of
+    any shape), else InputError: ``what`` must be ``rule``, got the value."""
     try:
-        states = np.array(value, dtype=float).reshape(n, 5)
-    except (TypeError, ValueError):
-        raise InputError(f"options['state'] must be {n} rig state(s) of 5 numbers (x, x_dot, "
-                         f"theta, theta_dot, i_a), got {shown(value)}") from None
-    if not np.all(np.isfinite(states)):
-        raise InputError("options['state'] must be finite numbers, got a NaN or infinity")
+        array = np.asarray(value)
+    except (TypeError, ValueError):           # ragged nested lists
+        array = np.asarray(None)
+    if array.dtype.kind not in "iuf":
+        raise InputError(f"{what} must be {rule}, got {shown(value)}")
+    return array.astype(float)
+
+
+def given_states(value: Any, n: int, s: Settings) -> Array:
+    """A reset's ``options["state"]``: ``n`` rig states, shape ``(n, 5)`` (one rig's also
+    ``(5,)``), each with the cart between its end stops and the rest within
+    :data:`STATE_LIMITS`."""
+    rule = (f"{n} rig state(s) of 5 real numbers (x, x_dot, theta, theta_dot, i_a), shape "
+            + ("(5,) or (1, 5)" if n == 1 else f"({n}, 5)"))
+    states = _reals(value, "options['state']", rule)
+    if states.shape != (n, 5) and not (n == 1 and states.shape == (5,)):
+        raise InputError(f"options['state'] must be {rule}, got shape {states.shape}")
+    states = states.reshape(n, 5)
+    bad = first_non_finite(states)
+    if bad is not None:
+        raise InputError(f"options['state'] must be finite numbers, got {bad!r}")
     x_stop = s.params.sensors.x_stop
     limits = (("x", 0, x_stop, "m"), *STATE_LIMITS)
     for name, j, limit, unit in limits:
-        worst = float(np.max(np.abs(states[:, j])))
-        if worst > limit:
+        column = states[:, j]
+        worst = int(np.argmax(np.abs(column)))
+        if abs(column[worst]) > limit:
             where = " (the end stops)" if name == "x" else ""
+            rig = f" (rig {worst})" if n > 1 else ""
             raise InputError(f"options['state'] {name} must be within +-{limit:g} {unit}"
-                             f"{where}, got {worst!r}")
+                             f"{where}, got {float(column[worst])!r}{rig}")
     return states
 
 
 def duty_of(action: Any) -> float:
     """One rig's action as its duty (the single environment's step): :func:`duties` for
     one rig, with the usual case, an array of one finite number, taken at once."""
-    if isinstance(action, np.ndarray) and action.shape == (1,):
+    if (isinstance(action, np.ndarray) and action.shape == (1,)
+            and action.dtype.kind == "f"):
         u = float(action[0])
         if math.isfinite(u):
             return u
-    return float(duties(action, 1)[0])
+    return float(duties(action, 1, single=True)[0])
 
 
-def duties(action: Any, n: int) -> NDArray[np.float64]:
-    """The actions of ``n`` rigs as duties: ``n`` finite numbers (the action space's shape,
-    or flat), clipped to [-1, 1] by the kernel; InputError otherwise."""
-    duty = np.asarray(action, dtype=float)
-    if duty.size != n:
-        shape = "(1,)" if n == 1 else f"({n}, 1) or ({n},)"
-        raise InputError(f"action must be {n} duty in [-1, 1] per rig, shape {shape}, got "
-                         f"shape {duty.shape}")
+def duties(action: Any, n: int, *, single: bool = False) -> NDArray[np.float64]:
+    """The actions of ``n`` rigs as duties: ``n`` finite real numbers, shape ``(n, 1)`` (the
+    vector action space's) or ``(n,)``; ``single``: one rig's, ``(1,)`` (the single
+    environment's action space) or a plain number. Clipped to [-1, 1] by the kernel;
+    InputError otherwise."""
+    shapes = ((1,), ()) if single else ((n, 1), (n,))
+    rule = f"{n} duty in [-1, 1] per rig, shape " + " or ".join(map(str, shapes))
+    if isinstance(action, np.ndarray) and action.dtype.kind == "f":
+        duty = action.astype(float, copy=False)     # the usual case, checked at once
+    else:
+        duty = _reals(action, "action", rule)
+    if duty.shape not in shapes:
+        raise InputError(f"action must be {rule}, got shape {duty.shape}")
     duty = duty.reshape(n)
     bad = first_non_finite(duty)
     if bad is not None:

@@ -200,7 +200,8 @@ def _step(S: Any, V: Any, nxt: Any, hist: Any, C: Any, nsub: Any, h: Any, sensor
         rail = left or right
         if task == BALANCE:
             done = rail or abs(V[i, V_PCOUNT]) > config[K_FALL] or not finite
-            r = config[K_ALIVE] - config[K_PHI] * phi * phi - cost
+            tilt = phi - 2.0 * math.pi * np.rint(phi / (2.0 * math.pi))   # within +-pi
+            r = config[K_ALIVE] - config[K_PHI] * tilt * tilt - cost
         else:
             done = rail or stop != 0 or not finite
             r = config[K_ALIVE] * 0.5 * (1.0 + math.cos(phi)) - cost

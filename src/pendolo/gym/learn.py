@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pendolo.controllers.policy import N_INPUTS
-from pendolo.controllers.policy_file import PolicyFile
+from pendolo.controllers.policy_file import NUMBER_MAX, PolicyFile
 from pendolo.errors import InputError
 
 __all__ = ["ENVS", "SCALE", "TAU_RANGE", "LearnResult", "Policies", "learn"]
@@ -75,7 +75,8 @@ class Policies:
     def __init__(self, theta: Array, hidden: int, T_s: float) -> None:
         self.hidden, self.T_s = hidden, T_s
         self.theta = np.atleast_2d(np.asarray(theta, dtype=float))
-        self.layers = [self._unpack(row) for row in self.theta]
+        # the weights as a policy file bounds them (NUMBER_MAX), so every one it saves loads
+        self.layers = [self._unpack(np.clip(row, -NUMBER_MAX, NUMBER_MAX)) for row in self.theta]
         taus = np.array([self.taus(row) for row in self.theta])          # (n, 3)
         self.a = taus / (taus + T_s)
         self.b = T_s / (taus + T_s)
@@ -265,7 +266,8 @@ def learn(env_id: str = "pendolo/Balance-v0", *, budget_s: float = 180.0, seed: 
     history: list[dict[str, float]] = []
     full = base.settings.max_steps * (REWARDS[base.settings.task] | setup["reward"])["alive"]
     level = 0.0
-    say(None, "compiling the environment (a minute or two, once per machine)")
+    say(None, "preparing the environment (compiled the first time on a machine: a minute "
+              "or two)")
     _compile(envs, n)
     t0 = time.perf_counter()
     env_steps = done = 0

@@ -96,6 +96,7 @@ class RigVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
         self._start[:] = (start_states(self.settings, rigs, everyone, rng) if given is None
                           else given)
         self._started = True
+        self._normals[:] = 0.0                # the calibration's read: no last step's noise
         obs, *_ = self._call(np.zeros(self.num_envs), np.ones(self.num_envs, dtype=np.bool_))
         self._done[:] = False
         return obs, {}

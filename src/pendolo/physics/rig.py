@@ -344,7 +344,8 @@ def check_simulable(params: RigParams, *, T_s: float | None = None,
         if n > MAX_SUBSTEPS:
             raise InputError(
                 f"the rig is too stiff for the fixed-step simulator: it needs RK4 steps of "
-                f"{h:.2g} s, {n} per sample of {T_s:g} s (at most {MAX_SUBSTEPS}); what sets "
+                f"{h:.2g} s, {n if n < 10**6 else format(n, '.3g')} per sample of {T_s:g} s "
+                f"(at most {MAX_SUBSTEPS}); what sets "
                 f"the step: {_stiffest(p)}")
     if duration is not None:
         h = min(STIFF_STEP / fastest_rate(p), coulomb_step(p))
