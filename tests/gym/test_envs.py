@@ -280,6 +280,15 @@ def test_render_draws_the_rig() -> None:
     envs.reset(seed=0)
     frames = envs.render()
     assert len(frames) == 2 and frames[0].shape == (400, 600, 3)
+    # the title says what is drawn: the task, the rig, its time, cart, tilt and duty
+    for _ in range(3):
+        envs.step(np.full((2, 1), 0.5, dtype=np.float32))
+    envs.render()
+    title = envs.unwrapped._frames.scene.ax.get_title()
+    T = envs.unwrapped.T_s
+    assert title.startswith(f"pendolo swingup, rig 1: t = {3 * T:.2f} s, x = ")
+    tilt = float(title.split("phi = ")[1].split(" deg")[0])
+    assert 170.0 < abs(tilt) <= 180.0 and title.endswith("duty +0.50")     # still hanging
     env.close()
     envs.close()
 

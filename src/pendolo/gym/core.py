@@ -29,6 +29,8 @@ from pendolo.gym.kernel import (
     RK4_LANES,
     RK4_TURNED,
     SWINGUP,
+    V_K,
+    V_LAST,
     W_TH,
     W_X,
 )
@@ -269,6 +271,15 @@ class Work:
     def place(self, i: int) -> tuple[float, float]:
         """Rig ``i``'s ``(x, phi)`` for a drawing: the cart [m], the tilt from upright [rad]."""
         return float(self.S[W_X, i]), float(self.S[W_TH, i]) - math.pi
+
+    def caption(self, i: int, T_s: float, what: str) -> str:
+        """A drawing's title: ``what``, then rig ``i``'s time in its episode, cart, tilt
+        (within +-180 degrees) and last duty."""
+        x, phi = self.place(i)
+        t = self.V[i, V_K] * T_s
+        tilt = math.degrees(math.remainder(phi, 2.0 * math.pi))
+        return (f"{what}: t = {t:.2f} s, x = {100.0 * x:+.1f} cm, phi = {tilt:+.1f} deg, "
+                f"duty {self.V[i, V_LAST]:+.2f}")
 
     def call(self, serial: bool, rigs: Rigs, T_s: float, config: Array, duty: Array,
              reset: NDArray[np.bool_], start: Array, normals: Array, obs: Any, reward: Array,

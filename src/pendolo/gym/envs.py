@@ -114,7 +114,8 @@ class RigEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             from pendolo.viz.frame import RigFrame
 
             self._frame = RigFrame(self.settings.params)
-        return self._frame.render(*self._work.place(0))
+        what = f"pendolo {self.task}"
+        return self._frame.render(*self._work.place(0), self._work.caption(0, self.T_s, what))
 
     def close(self) -> None:
         if self._frame is not None:

@@ -142,7 +142,10 @@ class RigVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
 
         if self._frames is None:
             self._frames = RigFrame(self.settings.params)
-        return tuple(self._frames.render(*self._work.place(i)) for i in range(self.num_envs))
+        work, T = self._work, self.T_s
+        return tuple(self._frames.render(*work.place(i),
+                                         work.caption(i, T, f"pendolo {self.task}, rig {i}"))
+                     for i in range(self.num_envs))
 
     def close_extras(self, **kwargs: Any) -> None:
         if self._frames is not None:

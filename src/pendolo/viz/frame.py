@@ -59,9 +59,12 @@ class RigFrame:
         self.scene.ghost.set_visible(False)
         ax.set_title("pendolo rig", fontsize=9)
 
-    def render(self, x: float, phi: float) -> NDArray[np.uint8]:
+    def render(self, x: float, phi: float, title: str | None = None) -> NDArray[np.uint8]:
         """The rig with the cart at ``x`` [m] and the rod at ``phi`` [rad] from upright
-        (positive: top to the left), as RGB pixels ``(height, width, 3)``."""
+        (positive: top to the left), as RGB pixels ``(height, width, 3)``; ``title`` above
+        it (default: as before)."""
+        if title is not None:
+            self.scene.ax.set_title(title, fontsize=9)
         self._traj.x[0] = x
         self.scene.phi = np.array([phi])
         self.scene.update(0)
