@@ -12,6 +12,7 @@ from pendolo.cli import main
 from pendolo.controllers import build
 from pendolo.controllers.policy import PolicyLaw
 from pendolo.controllers.policy_file import load_policy
+from pendolo.errors import InputError
 from pendolo.gym.learn import learn
 from pendolo.sim import simulate
 
@@ -50,6 +51,11 @@ def test_learning_is_seeded() -> None:
     assert a.policy.layers == b.policy.layers and a.history == b.history
     assert a.policy.layers != c.policy.layers
     assert a.generations == 2 and a.episodes == 2 * 6 * 2
+
+
+def test_learn_refuses_a_network_no_policy_file_holds() -> None:
+    with pytest.raises(InputError, match=r"hidden must be an integer between 0 and 64 .* got 65"):
+        learn(budget_s=1.0, hidden=65, progress=False)
 
 
 def test_learn_swingup_makes_a_network(tmp_path: Path) -> None:

@@ -149,6 +149,12 @@ def _bad_files() -> list[tuple[str, Any, tuple[str, ...]]]:
                          "b1": np.zeros(1)}, ("key 'W0' must have at most 64 rows", "got 65")),
         ("gap", good | {"W2": np.zeros((1, 1)), "b2": np.zeros(1)},
          ("key 'W2' follows no layer 1", "without a gap")),
+        ("deep", good | {"W0": np.zeros((1, 6)), "b0": np.zeros(1)}
+         | {f"{w}{k}": np.zeros((1, 1)) if w == "W" else np.zeros(1)
+            for k in range(1, 5) for w in "Wb"},
+         ("a policy has at most 4 layers (W0 to W3), got 5",)),
+        ("super", good | {"W\u00b2": np.zeros((1, 1))}, ("unknown key 'W\u00b2'",)),
+        ("zero", good | {"W01": np.zeros((1, 1))}, ("unknown key 'W01'",)),
         ("which", good | {"env": np.array("pendolo/SwingUp-v9")},
          ("key 'env' must be one of pendolo/Balance-v0, pendolo/SwingUp-v0",
           "got 'pendolo/SwingUp-v9'")),

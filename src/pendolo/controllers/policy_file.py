@@ -38,8 +38,8 @@ from pendolo.errors import InputError, first_non_finite
 if TYPE_CHECKING:
     from pendolo.params import RigParams
 
-__all__ = ["ENVS", "FORMAT", "NUMBER_MAX", "TAU_MAX", "UNITS_MAX", "PolicyFile", "build_policy",
-           "load_policy", "policy_bytes"]
+__all__ = ["ENVS", "FORMAT", "LAYERS_MAX", "NUMBER_MAX", "TAU_MAX", "UNITS_MAX", "PolicyFile",
+           "build_policy", "load_policy", "policy_bytes"]
 
 FORMAT = "pendolo-policy-1"
 """The ``format`` entry of a policy file."""
@@ -53,6 +53,9 @@ units once scaled (a learnt weight is of order 1 to 10), and with this bound no 
 or sum the law forms can overflow, so its duty is always a number."""
 UNITS_MAX = 64
 """The most units of a hidden layer (as ``pendolo learn --hidden`` allows)."""
+LAYERS_MAX = 4
+"""The most layers (``pendolo learn`` writes one or two): with :data:`NUMBER_MAX` and
+:data:`UNITS_MAX` the duty before its clamp stays below about 1e40."""
 TAU_MAX = 1.0
 """The slowest low-pass [s]: a duty filtered over more than a second holds no rod."""
 _SCALARS = ("T_s", "m_per_tick", "rad_per_tick", "duty_limit")
@@ -120,6 +123,15 @@ def _floats(where: str, key: str, value: np.ndarray, shape: tuple[int | None, ..
     return data.tolist()
 
 
+def _layer_index(key: str) -> int | None:
+    """``k`` of a layer's key ``W<k>`` or ``b<k>`` (``k`` written plainly: ``W1``, not
+    ``W01`` or ``W¹``), else None."""
+    digits = key[1:]
+    if key[:1] not in ("W", "b") or not digits.isdecimal() or not digits.isascii():
+        return None
+    return int(digits) if digits == str(int(digits)) else None
+
+
 def _layers(where: str, arrays: dict[str, np.ndarray]) -> list[tuple[Any, Any]]:
     layers = []
     width = N_INPUTS
@@ -141,11 +153,14 @@ def _layers(where: str, arrays: dict[str, np.ndarray]) -> list[tuple[Any, Any]]:
     if width != 1:
         raise InputError(f"{where}: key 'W{k - 1}' must have 1 row (the duty) in the last "
                          f"layer, got {width}")
-    after = sorted(key for key in arrays if key[:1] in "Wb" and key[1:].isdigit()
-                   and int(key[1:]) >= k)
+    indices = {key: _layer_index(key) for key in arrays}
+    after = sorted(key for key, index in indices.items() if index is not None and index >= k)
     if after:
         raise InputError(f"{where}: key {after[0]!r} follows no layer {k} (W{k}, b{k}): the "
                          f"layers are W0, b0, W1, b1, ... without a gap")
+    if k > LAYERS_MAX:
+        raise InputError(f"{where}: a policy has at most {LAYERS_MAX} layers (W0 to "
+                         f"W{LAYERS_MAX - 1}), got {k}")
     return layers
 
 
@@ -166,7 +181,7 @@ def policy_from_arrays(where: str, arrays: dict[str, np.ndarray]) -> PolicyFile:
     """Validate the archive's arrays (module docstring); InputError naming the key."""
     known = set(_REQUIRED) | {"learning"}
     for key in sorted(arrays):
-        if key not in known and not (key[:1] in "Wb" and key[1:].isdigit()):
+        if key not in known and _layer_index(key) is None:
             raise InputError(f"{where}: unknown key {key!r} in a policy file; expected "
                              f"{', '.join(_REQUIRED)}, W1, b1, ... and learning")
     for key in _REQUIRED:

@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pendolo.controllers.policy import N_INPUTS
-from pendolo.controllers.policy_file import NUMBER_MAX, PolicyFile
+from pendolo.controllers.policy_file import NUMBER_MAX, UNITS_MAX, PolicyFile
 from pendolo.errors import InputError
 
 __all__ = ["ENVS", "SCALE", "TAU_RANGE", "LearnResult", "Policies", "learn"]
@@ -249,6 +249,9 @@ def learn(env_id: str = "pendolo/Balance-v0", *, budget_s: float = 180.0, seed: 
         raise InputError(f"--env must be one of {', '.join(ENVS)}, got {env_id!r}")
     setup = ENVS[env_id]
     H = setup["hidden"] if hidden is None else hidden
+    if isinstance(H, bool) or not isinstance(H, int) or not 0 <= H <= UNITS_MAX:
+        raise InputError(f"hidden must be an integer between 0 and {UNITS_MAX} (units a "
+                         f"policy file holds), got {H!r}")
     rng = np.random.default_rng(seed)
     n = population * starts
     envs = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",

@@ -113,6 +113,7 @@ class RigVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
             self._start[which] = start_states(self.settings, self._rigs, which, rng)
         if self.settings.noise > 0.0:
             self._normals[:] = self.np_random.standard_normal((self.num_envs, 2))
+            self._normals[which] = 0.0        # a restart's first reading, as reset()'s
         obs, reward, terminated, truncated = self._call(duty, restart)
         self._done = terminated | truncated
         return obs, reward, terminated, truncated, {}
