@@ -79,7 +79,6 @@ class RigEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         start = (start_states(s, rigs, np.zeros(1, dtype=np.intp), rng) if given is None
                  else given)
         self._started = True
-        self._normals[:] = 0.0                # the calibration's read: no last step's noise
         obs = self._call(self._yes, start)
         return obs, {"state": self.state}
 

@@ -153,7 +153,8 @@ def _step(S: Any, V: Any, nxt: Any, hist: Any, C: Any, nsub: Any, h: Any, sensor
     three read the same ticks, tests/gym).
 
     A rig with ``reset[i]`` starts a new episode from ``start[i]`` instead of stepping:
-    its encoders are zeroed there (the calibration), its switches forgotten, its reward 0.
+    its encoders are zeroed there (the calibration, read without noise), its switches
+    forgotten, its reward 0.
     The work is indexed, never sliced, inside the loop: a slice per rig and step is
     reference counted, and those counts cost more than the rig's physics (the one slice,
     ``C[i]``, is the constants' row the per-rig RK4 reads, and the end stop when a rig
@@ -164,7 +165,8 @@ def _step(S: Any, V: Any, nxt: Any, hist: Any, C: Any, nsub: Any, h: Any, sensor
     for i in numba.prange(action.shape[0]):
         if reset[i]:
             _restart(S, V, hist, i, start)
-            left, right = _read(S, V, hist, sensors, i, 0, 0.0, 0.0, False, normals, noise)
+            # the calibration's reading, without noise (a restart's, as a reset's)
+            left, right = _read(S, V, hist, sensors, i, 0, 0.0, 0.0, False, normals, 0.0)
             V[i, V_XPREV], V[i, V_PPREV] = V[i, V_XCOUNT], V[i, V_PCOUNT]
             _observe(S, V, sensors, i, left, right, T, state_obs, obs)
             reward[i] = 0.0

@@ -96,7 +96,6 @@ class RigVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
         self._start[:] = (start_states(self.settings, rigs, everyone, rng) if given is None
                           else given)
         self._started = True
-        self._normals[:] = 0.0                # the calibration's read: no last step's noise
         obs, *_ = self._call(np.zeros(self.num_envs), np.ones(self.num_envs, dtype=np.bool_))
         self._done[:] = False
         return obs, {}
@@ -113,7 +112,6 @@ class RigVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
             self._start[which] = start_states(self.settings, self._rigs, which, rng)
         if self.settings.noise > 0.0:
             self._normals[:] = self.np_random.standard_normal((self.num_envs, 2))
-            self._normals[which] = 0.0        # a restart's first reading, as reset()'s
         obs, reward, terminated, truncated = self._call(duty, restart)
         self._done = terminated | truncated
         return obs, reward, terminated, truncated, {}
