@@ -277,6 +277,7 @@ def test_the_swing_up_brings_the_hanging_rod_upright(tabs: list[Tab], browser: B
 
     tab = open_tab(tabs, browser, lab).drive()
     tab.choose("swingup")
+    tab.wait_text("held", "hanging at rest")        # the held line may follow mode by a frame
     assert tab.text("held") == "hanging at rest"
     assert abs(abs(tab.number("phi-deg")) - 180.0) < 1.0        # RESET: the rod hangs
     assert "hanging" in tab.text("controller-note")
